@@ -1,0 +1,26 @@
+# uavswarm: two user commands, each doing its own set-up on a fresh machine (Python 3.11).
+#   make demo   the default scenario, 4 aircraft processes in lockstep over DDS, recorded to MCAP
+#   make test   the whole test suite
+.PHONY: demo test bench
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+PY := $(VENV)/bin/python
+PACKAGES := event_comm formation_guidance collision_avoidance planner uav_sim_node
+STAMP := $(VENV)/.uavswarm-installed
+
+$(STAMP): requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.py)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.lock
+	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e src/$(p))
+	touch $(STAMP)
+
+demo: $(STAMP)
+	ros_ws/launch/swarm.sh --scenario ros_ws/config/default.yaml --aircraft 4 --mode lockstep --out runs
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+bench: $(STAMP)
+	$(PY) bench/lockstep.py

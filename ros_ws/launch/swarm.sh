@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# Launch one uavswarm run: a recorder, a lockstep clock (lockstep mode) and N aircraft processes.
+#
+#   ros_ws/launch/swarm.sh --scenario FILE [--aircraft N] [--mode lockstep|realtime]
+#                          [--duration S] [--out DIR] [--name NAME] [--timeout S] [--grace S]
+#
+# The scenario is validated first: an invalid file exits 2 before any process starts.
+# Discovery stays on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless set) and the run
+# gets a ROS_DOMAIN_ID of its own unless one is set. Every process is tracked by PID and stopped
+# with SIGINT, then SIGKILL after the grace period, also when the launcher itself is interrupted
+# (Ctrl-C) or the timeout passes. Prints the recording's path and its summary; exits non-zero
+# when any aircraft process failed. Process logs go to RUN_DIR/logs/.
+set -u
+set -m  # own process groups: children keep SIGINT (non-interactive bash ignores it in background jobs)
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
+[ -x "$PY" ] || PY=$(command -v python3)
+
+scenario="" aircraft="" mode=lockstep duration="" out="runs" name="" timeout="" grace=5
+usage() { sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario=${2:-}; shift 2 ;;
+    --aircraft) aircraft=${2:-}; shift 2 ;;
+    --mode) mode=${2:-}; shift 2 ;;
+    --duration) duration=${2:-}; shift 2 ;;
+    --out) out=${2:-}; shift 2 ;;
+    --name) name=${2:-}; shift 2 ;;
+    --timeout) timeout=${2:-}; shift 2 ;;
+    --grace) grace=${2:-}; shift 2 ;;
+    -h|--help) usage; exit 0 ;;
+    *) echo "swarm.sh: unknown argument '$1'" >&2; usage >&2; exit 2 ;;
+  esac
+done
+[ -n "$scenario" ] || { echo "swarm.sh: --scenario FILE is required" >&2; exit 2; }
+case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expected lockstep or realtime" >&2; exit 2 ;; esac
+
+overrides=()
+[ -n "$aircraft" ] && overrides+=(--aircraft "$aircraft")
+[ -n "$duration" ] && overrides+=(--duration "$duration")
+"$PY" -m uav_sim_node.cli validate "$scenario" "${overrides[@]}" >/dev/null || exit 2
+mapfile -t ids < <("$PY" -m uav_sim_node.cli roster "$scenario" ${aircraft:+--aircraft "$aircraft"})
+sim_duration=${duration:-$("$PY" -c 'import sys; from uav_sim_node.scenario import load; print(load(sys.argv[1]).duration_s)' "$scenario")}
+[ -n "$timeout" ] || timeout=$("$PY" -c "import sys; print(int(120 + 20 * float(sys.argv[1]) + 2 * int(sys.argv[2])))" "$sim_duration" "${#ids[@]}")
+
+scenario_name=$("$PY" -c 'import sys; from uav_sim_node.scenario import load; print(load(sys.argv[1]).name)' "$scenario")
+[ -n "$name" ] || name="${scenario_name}_${mode}_$(date +%Y%m%d-%H%M%S)_$$"
+run_dir="$out/$name"
+if [ -e "$run_dir/metadata.yaml" ] || compgen -G "$run_dir/*.mcap" >/dev/null; then
+  echo "swarm.sh: $run_dir already holds a recording" >&2; exit 2
+fi
+mkdir -p "$run_dir/logs"
+
+export ROS_AUTOMATIC_DISCOVERY_RANGE=${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}
+claimed_domain=""
+if [ -z "${ROS_DOMAIN_ID:-}" ]; then
+  claimed_domain=$("$PY" -m uav_sim_node.domain claim --owner $$) || exit 1
+  export ROS_DOMAIN_ID=$claimed_domain
+fi
+started_at=$(date +%s)
+
+common=(--scenario "$scenario" "${overrides[@]}")
+pids=() aircraft_pids=()
+progress=()
+[ -t 2 ] && progress=(--progress)
+
+stop_all() {
+  local pid alive waited
+  for pid in "${pids[@]}"; do kill -INT "$pid" 2>/dev/null; done
+  for ((waited = 0; waited < grace * 10; waited++)); do
+    alive=0
+    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    [ $alive -eq 0 ] && break
+    sleep 0.1
+  done
+  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null; done
+  "$PY" -m uav_sim_node.shm --since "$started_at" 2>/dev/null
+  [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
+}
+interrupted=0
+on_signal() { interrupted=1; }
+trap on_signal INT TERM
+
+if [ ${#progress[@]} -gt 0 ]; then
+  "$PY" -m uav_sim_node.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${progress[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
+else
+  "$PY" -m uav_sim_node.recorder "${common[@]}" --mode "$mode" --out "$run_dir" >"$run_dir/logs/recorder.log" 2>&1 &
+fi
+recorder_pid=$!
+pids+=("$recorder_pid")
+if [ "$mode" = lockstep ]; then
+  "$PY" -m uav_sim_node.clock "${common[@]}" >"$run_dir/logs/clock.log" 2>&1 &
+  pids+=($!)
+fi
+for id in "${ids[@]}"; do
+  "$PY" -m uav_sim_node.aircraft "${common[@]}" --id "$id" --mode "$mode" >"$run_dir/logs/$id.log" 2>&1 &
+  pids+=($!) aircraft_pids+=($!)
+done
+echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
+
+# Wait for every process to end by itself, or for Ctrl-C / the timeout.
+timed_out=0
+while [ $interrupted -eq 0 ]; do
+  alive=0
+  for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+  [ $alive -eq 0 ] && break
+  if [ $(( $(date +%s) - started_at )) -ge "$timeout" ]; then timed_out=1; break; fi
+  sleep 0.2
+done
+
+failed=0
+for pid in "${aircraft_pids[@]}"; do
+  if ! kill -0 "$pid" 2>/dev/null; then
+    wait "$pid"; rc=$?
+    [ $rc -ne 0 ] && failed=$((failed + 1))
+  fi
+done
+stop_all
+[ $interrupted -eq 1 ] && echo "swarm.sh: interrupted, all processes stopped" >&2
+[ $timed_out -eq 1 ] && echo "swarm.sh: timed out after $timeout s, all processes stopped" >&2
+
+echo "recording: $run_dir"
+if ! "$PY" -m uav_sim_node.cli stats "$run_dir"; then
+  echo "swarm.sh: the recording could not be summarised (see $run_dir/logs/)" >&2
+  exit 1
+fi
+if [ $failed -gt 0 ] || [ $timed_out -eq 1 ]; then
+  echo "swarm.sh: $failed aircraft process(es) failed (see $run_dir/logs/)" >&2
+  exit 1
+fi
+[ $interrupted -eq 1 ] && exit 130
+exit 0

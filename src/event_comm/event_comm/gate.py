@@ -1,0 +1,36 @@
+"""The broadcast gate: asks the trigger and, when it fires, produces the numbered report to send."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+
+from .reports import BroadcastReport
+from .triggers import TriggerPolicy
+
+
+@dataclass
+class GateCounters:
+    events: int = 0
+    suppressed: int = 0
+    last_inter_event_s: float = float("nan")
+
+
+@dataclass
+class BroadcastGate:
+    sender: str
+    trigger: TriggerPolicy
+    last_sent: Optional[BroadcastReport] = None
+    counters: GateCounters = field(default_factory=GateCounters)
+
+    def maybe_broadcast(self, t: float, position_m: np.ndarray, velocity_mps: np.ndarray) -> Optional[BroadcastReport]:
+        if not self.trigger.should_send(t, position_m, velocity_mps, self.last_sent):
+            self.counters.suppressed += 1
+            return None
+        if self.last_sent is not None:
+            self.counters.last_inter_event_s = t - self.last_sent.stamp_s
+        report = BroadcastReport(self.sender, self.counters.events + 1, t, np.array(position_m, float), np.array(velocity_mps, float))
+        self.counters.events += 1
+        self.last_sent = report
+        return report

@@ -1,0 +1,67 @@
+"""The receiving side: what an aircraft knows of its in-neighbours between their broadcasts."""
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from .reports import BroadcastReport, ReportRejected, validate_report
+
+ESTIMATORS = ("zero_order_hold", "propagate")
+
+
+@dataclass(frozen=True)
+class NeighbourEstimate:
+    sender: str
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    age_s: float
+
+
+class NeighbourTable:
+    """Latest report per in-neighbour, and estimates from it.
+
+    `zero_order_hold` keeps the last broadcast position; `propagate` extrapolates it with the
+    broadcast velocity, p̂_j(t) = p_j(t_s) + v_j (t − t_s). Estimates come in roster order
+    (the order of `in_neighbours`) so that sums over neighbours agree bit for bit in every runner.
+    Reports from aircraft outside `in_neighbours`, stale (older sequence number) reports and
+    invalid ones are dropped and counted in `rejected` by reason.
+    """
+
+    def __init__(self, in_neighbours: Sequence[str], estimator: str = "zero_order_hold"):
+        if estimator not in ESTIMATORS:
+            raise ValueError(f"estimator {estimator!r}: expected one of {ESTIMATORS}")
+        self.in_neighbours = tuple(in_neighbours)
+        self.estimator = estimator
+        self.latest: dict[str, BroadcastReport] = {}
+        self.rejected: Counter[str] = Counter()
+
+    def receive(self, report: BroadcastReport) -> bool:
+        """Take a report; True if it became the neighbour's latest."""
+        if report.sender not in self.in_neighbours:
+            self.rejected["unknown_sender"] += 1
+            return False
+        try:
+            validate_report(report)
+        except ReportRejected:
+            self.rejected["invalid"] += 1
+            return False
+        current = self.latest.get(report.sender)
+        if current is not None and report.seq <= current.seq:
+            self.rejected["stale"] += 1
+            return False
+        self.latest[report.sender] = report
+        return True
+
+    def estimates(self, t: float) -> list[NeighbourEstimate]:
+        out = []
+        for sender in self.in_neighbours:
+            report = self.latest.get(sender)
+            if report is None:
+                continue
+            age = t - report.stamp_s
+            position = report.position_m + report.velocity_mps * age if self.estimator == "propagate" else report.position_m
+            out.append(NeighbourEstimate(sender, position, report.velocity_mps, age))
+        return out

@@ -1,0 +1,23 @@
+from setuptools import find_packages, setup
+
+PACKAGE = "uav_sim_node"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    description="Aircraft plants, the aircraft process, lockstep clock, MCAP recorder, replay and run statistics",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
+        (f"share/{PACKAGE}", ["package.xml"]),
+    ],
+    install_requires=["numpy", "pyyaml", "mcap", "mcap-ros2-support", "formation_guidance", "event_comm", "collision_avoidance"],
+    python_requires=">=3.10",
+    zip_safe=True,
+    entry_points={"console_scripts": [
+        "uavswarm = uav_sim_node.cli:main",
+        "uavswarm-aircraft = uav_sim_node.aircraft:main",
+        "uavswarm-clock = uav_sim_node.clock:main",
+        "uavswarm-recorder = uav_sim_node.recorder:main",
+    ]},
+)

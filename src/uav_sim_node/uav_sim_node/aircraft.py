@@ -1,0 +1,189 @@
+"""One aircraft as one OS process: plant, onboard guidance and event-comm nodes in one executor.
+
+    python -m uav_sim_node.aircraft --scenario FILE --id uavK [--aircraft N] [--duration S] [--mode lockstep|realtime]
+
+Nodes (namespace /uavK): `plant` publishes `state` and listens to `/clock`; `onboard` publishes
+`cmd` and `diagnostics`; `event_comm` publishes `broadcast` and `ack` and listens to the
+in-neighbours' `broadcast` and `ack`. They only move messages: the step itself is the
+ROS-free `OnboardStack`, the same object the in-process runner drives.
+
+Lockstep: on tick k (once the in-neighbour broadcasts of steps ≤ k−1 are here, see
+`lockstep.LockstepInbox`) the aircraft steps and acknowledges; a tick past the last step ends it.
+Real time: a wall-clock timer at 1/step_s; broadcasts are used as they arrive; deadline misses
+(a step starting more than one period late) and timer lateness are reported in diagnostics.
+Exit status: 0 after the last step, 1 on error, 130 when interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .agent import build_agent
+from .lockstep import LockstepInbox
+from .onboard import OnboardStack
+from .ros import wire
+from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
+from .scenario import Scenario, ScenarioError, load
+from .topics import READY_STEP
+
+TOPIC_OWNER = {"state": 0, "cmd": 1, "diagnostics": 1, "broadcast": 2, "ack": 2}
+"""Which of (plant, onboard, event_comm) publishes each of the aircraft's topics."""
+
+
+class AircraftProcess:
+    def __init__(self, scenario: Scenario, aircraft_id: str, mode: str, executor, nodes):
+        self.scenario, self.id, self.mode = scenario, aircraft_id, mode
+        self.executor = executor
+        self.stack = OnboardStack(build_agent(scenario, aircraft_id), scenario.steps)
+        self.inbox = LockstepInbox(self.stack.agent.neighbours.in_neighbours)
+        plant, onboard, comm = nodes
+        self.publishers = {}
+        for leaf, owner in TOPIC_OWNER.items():
+            if mode == "realtime" and leaf == "ack":
+                continue
+            msg_type = {"state": wire.Odometry, "cmd": wire.Vector3Stamped, "diagnostics": wire.DiagnosticArray,
+                        "broadcast": wire.Odometry, "ack": wire.UInt64MultiArray}[leaf]
+            self.publishers[f"/{aircraft_id}/{leaf}"] = nodes[owner].create_publisher(msg_type, f"/{aircraft_id}/{leaf}", SWARM_QOS)
+        self.subscriptions = []
+        for sender in self.inbox.in_neighbours:
+            self.subscriptions.append(comm.create_subscription(
+                wire.Odometry, f"/{sender}/broadcast", lambda msg, s=sender: self.on_broadcast(s, msg), SWARM_QOS))
+            if mode == "lockstep":
+                self.subscriptions.append(comm.create_subscription(
+                    wire.UInt64MultiArray, f"/{sender}/ack", lambda msg, s=sender: self.on_ack(s, msg), SWARM_QOS))
+        if mode == "lockstep":
+            self.subscriptions.append(plant.create_subscription(wire.Clock, "/clock", self.on_tick, SWARM_QOS))
+        self.timer_node = plant
+        self.pending_tick: int | None = None
+        self.started = False
+        self.finished = False
+        self.lateness_s: list[float] = []
+        self.deadline_misses = 0
+        self.wall_start = 0.0
+
+    # -- discovery ----------------------------------------------------------------------------
+    def required_matches(self) -> tuple[dict, dict]:
+        outs = len(self.scenario.out_neighbours(self.id))
+        need = {f"/{self.id}/state": 1, f"/{self.id}/cmd": 1, f"/{self.id}/diagnostics": 1, f"/{self.id}/broadcast": outs + 1}
+        if self.mode == "lockstep":
+            need[f"/{self.id}/ack"] = outs + 2  # clock, recorder, out-neighbours
+        return {self.publishers[t]: n for t, n in need.items()}, {s: 1 for s in self.subscriptions}
+
+    def wait_for_peers(self, timeout_s: float) -> None:
+        pubs, subs = self.required_matches()
+        if not spin_until(self.executor, lambda: matched(pubs, subs), timeout_s):
+            raise TimeoutError(f"{self.id}: peers not discovered within {timeout_s} s "
+                               f"(publishers {[p.get_subscription_count() for p in pubs]}, subscriptions {[s.get_publisher_count() for s in subs]})")
+
+    # -- lockstep -----------------------------------------------------------------------------
+    def announce_ready(self) -> None:
+        if not self.started:
+            self.publishers[f"/{self.id}/ack"].publish(wire.ack_message(READY_STEP, 0))
+
+    def on_tick(self, msg) -> None:
+        k = round(wire.seconds_of(msg.clock) / self.scenario.step_s)
+        self.started = True
+        if k > self.scenario.steps:
+            self.finished = True
+            return
+        self.pending_tick = k
+        self.try_step()
+
+    def on_ack(self, sender: str, msg) -> None:
+        step, sent = msg.data
+        if step != READY_STEP:
+            self.inbox.on_ack(sender, int(step), int(sent))
+            self.try_step()
+
+    def on_broadcast(self, sender: str, msg) -> None:
+        if self.mode == "realtime":
+            self.stack.on_broadcast(sender, msg)
+            return
+        self.inbox.on_broadcast(sender, msg)
+        self.try_step()
+
+    def try_step(self) -> None:
+        k = self.pending_tick
+        if k is None or not self.inbox.ready_for(k):
+            return
+        for sender, msg in self.inbox.release(k):
+            self.stack.on_broadcast(sender, msg)
+        self.pending_tick = None
+        self.publish(self.stack.step(k))
+
+    def publish(self, outputs) -> None:
+        for topic, msg in outputs:
+            self.publishers[topic].publish(msg)
+
+    # -- real time ----------------------------------------------------------------------------
+    def start_realtime(self) -> None:
+        self.wall_start = time.monotonic()
+        self.next_step = 0
+        self.timer = self.timer_node.create_timer(self.scenario.step_s, self.on_timer)
+        self.on_timer()
+
+    def on_timer(self) -> None:
+        k = self.next_step
+        if k > self.scenario.steps:
+            return
+        lateness = time.monotonic() - (self.wall_start + k * self.scenario.step_s)
+        self.lateness_s.append(lateness)
+        self.deadline_misses += lateness > self.scenario.step_s
+        timing = {"deadline_misses": self.deadline_misses, "max_lateness_s": max(self.lateness_s),
+                  "wall_elapsed_s": time.monotonic() - self.wall_start}
+        outputs = [(t, m) for t, m in self.stack.step(k, timing) if not t.endswith("/ack")]
+        self.publish(outputs)
+        self.next_step = k + 1
+        if k == self.scenario.steps:
+            self.timer.cancel()
+            self.finished = True
+
+    # -- run ----------------------------------------------------------------------------------
+    def run(self, discovery_timeout_s: float) -> None:
+        self.wait_for_peers(discovery_timeout_s)
+        if self.mode == "lockstep":
+            announcer = self.timer_node.create_timer(0.2, self.announce_ready)
+            self.announce_ready()
+            spin_until(self.executor, lambda: self.started)
+            announcer.cancel()
+        else:
+            self.start_realtime()
+        spin_until(self.executor, lambda: self.finished)
+        flush(self.publishers.values())
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="python -m uav_sim_node.aircraft", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", required=True)
+    parser.add_argument("--id", required=True, help="aircraft id, uavK")
+    parser.add_argument("--aircraft", type=int, help="roster size N (default: the scenario's list)")
+    parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    parser.add_argument("--discovery-timeout", type=float, default=60.0)
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    try:
+        scenario = load(args.scenario, args.aircraft, args.duration)
+        scenario.spec(args.id)
+    except ScenarioError as err:
+        print(f"{args.id}: invalid input: {err}", file=sys.stderr)
+        return 2
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        with ros_session(("plant", "onboard", "event_comm"), namespace=args.id) as (executor, nodes):
+            AircraftProcess(scenario, args.id, args.mode, executor, nodes).run(args.discovery_timeout)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    except TimeoutError as err:
+        print(err, file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""`uavswarm`: the user's command line.
+
+    uavswarm validate FILE [--aircraft N] [--duration S]     exit 0 valid, 2 invalid (message names the key)
+    uavswarm sim --scenario FILE [--aircraft N] [--duration S] [--out DIR]   in-process runner
+    uavswarm stats RUN [--json]                              numbers out of a recording
+    uavswarm replay RUN [--rate R] [--topics T ...] [--start S] [--stop S]
+    uavswarm topics                                          the topic table
+    uavswarm roster FILE [--aircraft N]                      aircraft ids, one per line
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from .recording import RecordingError
+from .scenario import ScenarioError, load
+
+EXIT_INVALID = 2
+
+
+def run_name(scenario_name: str, mode: str) -> str:
+    return f"{scenario_name}_{mode}_{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _scenario_args(parser: argparse.ArgumentParser, positional: bool = False) -> None:
+    if positional:
+        parser.add_argument("scenario")
+    else:
+        parser.add_argument("--scenario", required=True)
+    parser.add_argument("--aircraft", type=int, help="roster size N")
+    parser.add_argument("--duration", type=float, help="simulated seconds")
+
+
+def cmd_validate(args) -> int:
+    scenario = load(args.scenario, args.aircraft, args.duration)
+    print(f"{args.scenario}: valid ({len(scenario.ids)} aircraft, {scenario.steps} steps of {scenario.step_s} s)")
+    return 0
+
+
+def cmd_roster(args) -> int:
+    print("\n".join(load(args.scenario, args.aircraft).ids))
+    return 0
+
+
+def cmd_sim(args) -> int:
+    from .insim import run_inprocess
+    from .stats import format_stats, run_stats
+
+    scenario = load(args.scenario, args.aircraft, args.duration)
+    run_dir = Path(args.out) / (args.name or run_name(scenario.name, "inprocess"))
+    run_inprocess(scenario, run_dir)
+    print(f"recording: {run_dir}")
+    print(format_stats(run_stats(run_dir)))
+    return 0
+
+
+def cmd_stats(args) -> int:
+    from .stats import format_stats, run_stats, to_json
+
+    stats = run_stats(args.run)
+    print(to_json(stats) if args.json else format_stats(stats))
+    return 0
+
+
+def cmd_replay(args) -> int:
+    from .ros.replay import main as replay_main
+
+    return replay_main(args)
+
+
+def cmd_topics(_args) -> int:
+    from .topics import markdown_table
+
+    print(markdown_table())
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="uavswarm", description="uavswarm: multi-process fixed-wing swarm stack")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("validate", help="check a scenario file")
+    _scenario_args(p, positional=True)
+    p.set_defaults(func=cmd_validate)
+    p = sub.add_parser("roster", help="print the aircraft ids of a scenario")
+    _scenario_args(p, positional=True)
+    p.set_defaults(func=cmd_roster)
+    p = sub.add_parser("sim", help="run a scenario in one process (no DDS)")
+    _scenario_args(p)
+    p.add_argument("--out", default="runs")
+    p.add_argument("--name", help="run directory name (default: scenario_mode_time)")
+    p.set_defaults(func=cmd_sim)
+    p = sub.add_parser("stats", help="numbers out of a recording")
+    p.add_argument("run", help="run directory or .mcap file")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_stats)
+    p = sub.add_parser("replay", help="republish a recording on its original topics")
+    p.add_argument("run")
+    p.add_argument("--rate", type=float, default=1.0, help="playback speed factor")
+    p.add_argument("--topics", nargs="+", help="only these topics")
+    p.add_argument("--start", type=float, default=0.0, help="skip the first S seconds of the recording")
+    p.add_argument("--stop", type=float, help="stop S seconds into the recording")
+    p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("topics", help="print the topic table")
+    p.set_defaults(func=cmd_topics)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as err:
+        print(f"invalid scenario: {err}", file=sys.stderr)
+        return EXIT_INVALID
+    except (RecordingError, FileNotFoundError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return EXIT_INVALID
+
+
+if __name__ == "__main__":
+    sys.exit(main())

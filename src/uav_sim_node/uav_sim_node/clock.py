@@ -1,0 +1,90 @@
+"""The lockstep clock: publishes tick k on /clock once every aircraft and the recorder acknowledged
+step k−1, and a tick past the last step to end the run.
+
+    python -m uav_sim_node.clock --scenario FILE [--aircraft N] [--duration S]
+
+It starts when every aircraft and the recorder announced readiness (an ack with step 2^64−1,
+sent once they discovered all their peers), so no message of step 0 meets an unmatched reader.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .ros import wire
+from .ros.runtime import SWARM_QOS, flush, ros_session, spin_until
+from .scenario import ScenarioError, load
+from .topics import READY_STEP
+
+RECORDER = "recorder"
+
+
+class LockstepClock:
+    def __init__(self, scenario, executor, node):
+        self.scenario, self.executor = scenario, executor
+        self.participants = (*scenario.ids, RECORDER)
+        self.publisher = node.create_publisher(wire.Clock, "/clock", SWARM_QOS)
+        self.ready: set[str] = set()
+        self.acked: dict[int, set[str]] = {}
+        self.current = -1
+        self.subscriptions = [node.create_subscription(wire.UInt64MultiArray, f"/{p}/ack", lambda m, p=p: self.on_ack(p, m), SWARM_QOS)
+                              for p in self.participants]
+
+    def on_ack(self, participant: str, msg) -> None:
+        step = int(msg.data[0])
+        if step == READY_STEP:
+            self.ready.add(participant)
+            return
+        self.acked.setdefault(step, set()).add(participant)
+        while len(self.acked.get(self.current, ())) == len(self.participants) and self.current <= self.scenario.steps:
+            del self.acked[self.current]
+            self.tick(self.current + 1)
+
+    def tick(self, k: int) -> None:
+        self.current = k
+        self.publisher.publish(wire.clock_message(k * self.scenario.step_s))
+
+    def run(self, discovery_timeout_s: float) -> float:
+        """Returns the wall time (s) from tick 0 to the last acknowledgement."""
+        if not spin_until(self.executor, lambda: len(self.ready) == len(self.participants)
+                          and self.publisher.get_subscription_count() >= len(self.participants), discovery_timeout_s):
+            missing = sorted(set(self.participants) - self.ready)
+            raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'}")
+        start = time.perf_counter()
+        self.tick(0)
+        spin_until(self.executor, lambda: self.current > self.scenario.steps)
+        wall = time.perf_counter() - start
+        flush([self.publisher])
+        return wall
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m uav_sim_node.clock", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", required=True)
+    parser.add_argument("--aircraft", type=int)
+    parser.add_argument("--duration", type=float)
+    parser.add_argument("--discovery-timeout", type=float, default=60.0)
+    args = parser.parse_args(argv)
+    try:
+        scenario = load(args.scenario, args.aircraft, args.duration)
+    except ScenarioError as err:
+        print(f"clock: invalid input: {err}", file=sys.stderr)
+        return 2
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        with ros_session(("lockstep_clock",)) as (executor, (node,)):
+            wall = LockstepClock(scenario, executor, node).run(args.discovery_timeout)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    except TimeoutError as err:
+        print(err, file=sys.stderr)
+        return 1
+    steps = scenario.steps + 1
+    print(f"clock: {steps} steps in {wall:.3f} s ({steps / wall:.1f} steps/s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""ROS_DOMAIN_ID claims, so that parallel runs on one host never cross-talk.
+
+A claim is a directory `uavswarm-domain-<id>` in the temp dir holding the owner's PID; a claim
+whose owner is gone is stale and taken over. Ids 20..219 are used (Fast DDS allows 0..232).
+
+    python -m uav_sim_node.domain claim --owner PID     prints the claimed id
+    python -m uav_sim_node.domain release ID
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+FIRST_ID, COUNT = 20, 200
+
+
+def _claim_dir(domain_id: int) -> Path:
+    return Path(tempfile.gettempdir()) / f"uavswarm-domain-{domain_id}"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def claim(owner_pid: int) -> int:
+    start = random.randrange(COUNT)
+    for offset in range(COUNT):
+        domain_id = FIRST_ID + (start + offset) % COUNT
+        path = _claim_dir(domain_id)
+        try:
+            path.mkdir()
+        except FileExistsError:
+            try:
+                holder = int((path / "owner").read_text())
+            except (OSError, ValueError):
+                continue  # being created right now, or unreadable: leave it
+            if _alive(holder):
+                continue
+            shutil.rmtree(path, ignore_errors=True)
+            try:
+                path.mkdir()
+            except FileExistsError:
+                continue
+        (path / "owner").write_text(str(owner_pid))
+        return domain_id
+    raise RuntimeError(f"no free ROS_DOMAIN_ID among {FIRST_ID}..{FIRST_ID + COUNT - 1}")
+
+
+def release(domain_id: int) -> None:
+    shutil.rmtree(_claim_dir(domain_id), ignore_errors=True)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m uav_sim_node.domain")
+    sub = parser.add_subparsers(dest="action", required=True)
+    c = sub.add_parser("claim")
+    c.add_argument("--owner", type=int, default=os.getppid())
+    r = sub.add_parser("release")
+    r.add_argument("domain_id", type=int)
+    args = parser.parse_args(argv)
+    if args.action == "claim":
+        print(claim(args.owner))
+    else:
+        release(args.domain_id)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

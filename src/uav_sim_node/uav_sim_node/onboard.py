@@ -1,0 +1,61 @@
+"""One aircraft's step as messages: what both runners publish (or record) at step k, and how a
+received broadcast reaches the neighbour table. The in-process runner and the aircraft process
+call exactly this, so their recordings agree message for message."""
+from __future__ import annotations
+
+from typing import Optional
+
+from event_comm import BroadcastReport
+
+from .agent import AircraftAgent
+from .ros import wire
+
+DIAGNOSTICS_PERIOD_S = 1.0
+
+
+class OnboardStack:
+    def __init__(self, agent: AircraftAgent, final_step: int):
+        self.agent = agent
+        self.id = agent.id
+        self.final_step = final_step
+        self.received: dict[str, int] = {s: 0 for s in agent.neighbours.in_neighbours}
+        self.diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / agent.step_s))
+
+    def topic(self, leaf: str) -> str:
+        return f"/{self.id}/{leaf}"
+
+    def step(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, object]]:
+        """Advance to step k, decide, and return [(topic, message)] in publication order:
+        state, cmd, broadcast (when the trigger fires), diagnostics (when due), ack last."""
+        agent = self.agent
+        agent.advance(k)
+        report = agent.decide(k)
+        t = agent.time_of(k)
+        out = [(self.topic("state"), wire.state_message(self.id, t, agent.kinematics())),
+               (self.topic("cmd"), wire.command_message(t, agent.command))]
+        if report is not None:
+            out.append((self.topic("broadcast"), wire.broadcast_message(report)))
+        if k % self.diagnostics_every == 0 or k == self.final_step:
+            out.append((self.topic("diagnostics"), wire.diagnostics_message(t, self.diagnostics(k, timing))))
+        out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events)))
+        return out
+
+    def diagnostics(self, k: int, timing: Optional[dict]) -> dict[str, dict[str, object]]:
+        c = self.agent.gate.counters
+        rejected = self.agent.neighbours.rejected
+        statuses = {
+            f"{self.id}/event_comm": {"events": c.events, "suppressed": c.suppressed, "last_inter_event_s": c.last_inter_event_s,
+                                      "rejected_unknown_sender": rejected["unknown_sender"], "rejected_invalid": rejected["invalid"],
+                                      "rejected_stale": rejected["stale"], "received": sum(self.received.values())},
+            f"{self.id}/timing": {"step": k, **(timing or {})},
+        }
+        return statuses
+
+    def on_broadcast(self, sender: str, msg) -> Optional[BroadcastReport]:
+        """A broadcast from `sender` arrived: number it and hand it to the neighbour table."""
+        if sender not in self.received:
+            self.agent.neighbours.rejected["unknown_sender"] += 1
+            return None
+        self.received[sender] += 1
+        report = wire.report_from_broadcast(sender, self.received[sender], msg)
+        return report if self.agent.neighbours.receive(report) else None

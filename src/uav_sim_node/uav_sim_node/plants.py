@@ -1,0 +1,235 @@
+"""Aircraft plants: pure `step(state, command, t, dt) -> state` objects, integrated with RK4.
+
+Two models share one interface:
+
+* `PointMassPlant` — paper 001 eq. (1)-(3): the 3-DOF fixed-wing point mass with states
+  (V, γ, ψ, x, y, z) and input u = [T − D, L cos φ, L sin φ] (N).
+* `KinematicPlant` — paper 000 eq. (1) below an autopilot: states (x, y, z, χ, V) with
+  first-order course, airspeed and altitude responses and their limits.
+
+Both expose `kinematics(state)` (ENU position, velocity and attitude for messages and
+neighbours) and `command_for(state, velocity_des, accel_des)`, which maps a guidance demand
+(desired ENU velocity and acceleration) onto the plant's own input, within its limits.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Protocol
+
+import numpy as np
+
+from .frames import course_to_yaw, velocity_from_course, wrap_angle, yaw_to_course
+
+GRAVITY_MPS2 = 9.8  # paper 001, §4: g = 9.8 m/s²
+
+Disturbance = Callable[[float], np.ndarray]
+"""Time → additive ENU acceleration disturbance d_i(t) (m/s²), paper 001 eq. (3)."""
+
+
+def no_disturbance(_t: float) -> np.ndarray:
+    return np.zeros(3)
+
+
+def rk4_step(derivative: Callable[[float, np.ndarray], np.ndarray], t: float, state: np.ndarray, dt: float) -> np.ndarray:
+    """One classical Runge-Kutta step of ẋ = f(t, x)."""
+    k1 = derivative(t, state)
+    k2 = derivative(t + dt / 2.0, state + dt / 2.0 * k1)
+    k3 = derivative(t + dt / 2.0, state + dt / 2.0 * k2)
+    k4 = derivative(t + dt, state + dt * k3)
+    return state + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """What the world (messages, neighbours, recorder) sees of an aircraft. ENU, SI, radians."""
+
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+
+
+class Plant(Protocol):
+    state_names: tuple[str, ...]
+
+    def initial_state(self, position_m, airspeed_mps: float, yaw_rad: float, flight_path_rad: float) -> np.ndarray: ...
+
+    def step(self, state: np.ndarray, command: np.ndarray, t: float, dt: float) -> np.ndarray: ...
+
+    def kinematics(self, state: np.ndarray) -> Kinematics: ...
+
+    def command_for(self, state: np.ndarray, velocity_des: np.ndarray, accel_des: np.ndarray) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class PointMassLimits:
+    max_thrust_n: float
+    max_load_factor: float
+    max_bank_rad: float
+    min_airspeed_mps: float
+
+
+@dataclass(frozen=True)
+class PointMassPlant:
+    """Paper 001 eq. (1): 3-DOF point mass with thrust, lift and bank as inputs.
+
+        V' = (T − D)/m − g sin γ
+        γ' = (L cos φ − m g cos γ)/(m V)
+        ψ' = L sin φ /(m V cos γ)
+        x' = V cos γ cos ψ,  y' = V cos γ sin ψ,  z' = V sin γ
+
+    The OCR swaps the names of γ and φ in the text; we follow the equations and the physics:
+    γ is the flight-path angle, φ the bank angle. The disturbance is the acceleration d_i of
+    eq. (3) (v' = B u − E + d), projected onto the wind axes so that (1) and (3) stay one model.
+    Drag D = ½ ρ V² S C_D enters only through the thrust limit, since the input is T − D.
+    """
+
+    mass_kg: float
+    limits: PointMassLimits
+    drag_area_m2: float = 0.5  # S·C_D
+    air_density_kgpm3: float = 1.225
+    disturbance: Disturbance = no_disturbance
+    state_names: tuple[str, ...] = ("airspeed", "flight_path", "yaw", "x", "y", "z")
+
+    def initial_state(self, position_m, airspeed_mps, yaw_rad, flight_path_rad=0.0) -> np.ndarray:
+        x, y, z = position_m
+        return np.array([airspeed_mps, flight_path_rad, yaw_rad, x, y, z], dtype=float)
+
+    def drag_n(self, airspeed_mps: float) -> float:
+        return 0.5 * self.air_density_kgpm3 * airspeed_mps**2 * self.drag_area_m2
+
+    def input_matrix(self, flight_path_rad: float, yaw_rad: float) -> np.ndarray:
+        """B_i of eq. (3) without the 1/m factor: columns are the wind axes (along, up, right-turn)."""
+        cg, sg = math.cos(flight_path_rad), math.sin(flight_path_rad)
+        cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+        return np.array([
+            [cg * cy, -sg * cy, -sy],
+            [cg * sy, -sg * sy, cy],
+            [sg, cg, 0.0],
+        ])
+
+    def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
+        airspeed, gamma, yaw = state[0], state[1], state[2]
+        thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
+        d_along, d_up, d_side = self.input_matrix(gamma, yaw).T @ self.disturbance(t)
+        m, g = self.mass_kg, GRAVITY_MPS2
+        return np.array([
+            thrust_minus_drag / m - g * math.sin(gamma) + d_along,
+            (lift_cos_bank - m * g * math.cos(gamma)) / (m * airspeed) + d_up / airspeed,
+            (lift_sin_bank / m + d_side) / (airspeed * math.cos(gamma)),
+            airspeed * math.cos(gamma) * math.cos(yaw),
+            airspeed * math.cos(gamma) * math.sin(yaw),
+            airspeed * math.sin(gamma),
+        ])
+
+    def step(self, state, command, t, dt):
+        nxt = rk4_step(lambda tau, s: self.derivative(tau, s, command), t, state, dt)
+        nxt[2] = wrap_angle(nxt[2])
+        return nxt
+
+    def kinematics(self, state) -> Kinematics:
+        airspeed, gamma, yaw = state[0], state[1], state[2]
+        velocity = airspeed * np.array([math.cos(gamma) * math.cos(yaw), math.cos(gamma) * math.sin(yaw), math.sin(gamma)])
+        return Kinematics(state[3:6].copy(), velocity, 0.0, gamma, yaw)
+
+    def command_for(self, state, velocity_des, accel_des):
+        """Invert eq. (3): u = m B⁻¹ (a_des + E), then respect thrust, load-factor and bank limits.
+
+        The disturbance is unknown to the controller here (the observer of paper 001 §3.1
+        estimates it in a later stage), so it is not compensated.
+        """
+        airspeed, gamma, yaw = state[0], state[1], state[2]
+        m, g = self.mass_kg, GRAVITY_MPS2
+        wind_axes = self.input_matrix(gamma, yaw)  # orthonormal: inverse = transpose
+        u = m * wind_axes.T @ (np.asarray(accel_des, float) + np.array([0.0, 0.0, g]))
+        drag = self.drag_n(airspeed)
+        u[0] = min(max(u[0], -drag), self.limits.max_thrust_n - drag)
+        if airspeed < self.limits.min_airspeed_mps:
+            u[0] = self.limits.max_thrust_n - drag
+        lift, bank = math.hypot(u[1], u[2]), math.atan2(u[2], u[1])
+        lift = min(lift, self.limits.max_load_factor * m * g)
+        bank = min(max(bank, -self.limits.max_bank_rad), self.limits.max_bank_rad)
+        u[1], u[2] = lift * math.cos(bank), lift * math.sin(bank)
+        return u
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    min_airspeed_mps: float
+    max_airspeed_mps: float
+    max_turn_rate_radps: float
+    max_climb_rate_mps: float
+
+
+@dataclass(frozen=True)
+class KinematicPlant:
+    """Paper 000 eq. (1) with an autopilot closing course, airspeed and altitude loops.
+
+        x_E' = V sin χ + w_E,  x_N' = V cos χ + w_N           (eq. 1, ENU components, plus wind)
+        χ'   = sat(wrap(χ_c − χ)/τ_χ, ±ω_max)                first-order course hold
+        V'   = (sat(V_c, v_min, v_max) − V)/τ_V              first-order airspeed hold
+        z'   = h',  h'' = (sat((z_c − z)/τ_h, ±h'_max) − h')/τ_climb
+
+    The altitude hold is first order in its demand, z_c → climb rate, and the climb rate follows
+    with its own short lag τ_climb, so that the vertical speed is a state the aircraft can report.
+    State (x, y, z, χ, V, h'); command (χ_c rad, V_c m/s, z_c m). `wind` is a ground-velocity
+    disturbance (m/s): the kinematic model has no force balance to put an acceleration in.
+    """
+
+    tau_course_s: float
+    tau_airspeed_s: float
+    tau_altitude_s: float
+    tau_climb_s: float
+    limits: KinematicLimits
+    wind: Disturbance = no_disturbance
+    state_names: tuple[str, ...] = ("x", "y", "z", "course", "airspeed", "climb_rate")
+
+    def initial_state(self, position_m, airspeed_mps, yaw_rad, flight_path_rad=0.0) -> np.ndarray:
+        x, y, z = position_m
+        climb_rate = airspeed_mps * math.sin(flight_path_rad)
+        return np.array([x, y, z, yaw_to_course(yaw_rad), airspeed_mps, climb_rate], dtype=float)
+
+    def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
+        lim = self.limits
+        z, course, airspeed, climb_rate = state[2], state[3], state[4], state[5]
+        course_cmd, airspeed_cmd, altitude_cmd = command
+        turn_rate = np.clip(wrap_angle(course_cmd - course) / self.tau_course_s, -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        airspeed_target = min(max(airspeed_cmd, lim.min_airspeed_mps), lim.max_airspeed_mps)
+        climb_target = np.clip((altitude_cmd - z) / self.tau_altitude_s, -lim.max_climb_rate_mps, lim.max_climb_rate_mps)
+        wind = self.wind(t)
+        return np.array([
+            airspeed * math.sin(course) + wind[0],
+            airspeed * math.cos(course) + wind[1],
+            climb_rate + wind[2],
+            turn_rate,
+            (airspeed_target - airspeed) / self.tau_airspeed_s,
+            (climb_target - climb_rate) / self.tau_climb_s,
+        ])
+
+    def step(self, state, command, t, dt):
+        nxt = rk4_step(lambda tau, s: self.derivative(tau, s, command), t, state, dt)
+        nxt[3] = wrap_angle(nxt[3])
+        return nxt
+
+    def kinematics(self, state) -> Kinematics:
+        x, y, z, course, airspeed, climb_rate = state
+        velocity = velocity_from_course(airspeed, course, climb_rate)
+        pitch = math.asin(max(-1.0, min(1.0, climb_rate / airspeed)))
+        return Kinematics(np.array([x, y, z]), velocity, 0.0, pitch, course_to_yaw(course))
+
+    def command_for(self, state, velocity_des, accel_des):
+        """Course and airspeed of the desired horizontal velocity, altitude one lag ahead.
+
+        The first-order course hold lags a turning demand by τ_χ·χ̇_des, so the command leads
+        the desired course by that much; χ̇_des = (v_N a_E − v_E a_N)/|v_h|² is the turn rate of
+        the desired velocity under the desired acceleration.
+        """
+        v_east, v_north, v_up = velocity_des
+        a_east, a_north = accel_des[0], accel_des[1]
+        speed_sq = max(v_east**2 + v_north**2, 1e-9)
+        course_rate_des = (v_north * a_east - v_east * a_north) / speed_sq
+        course_cmd = math.atan2(v_east, v_north) + self.tau_course_s * course_rate_des
+        altitude_cmd = state[2] + v_up * self.tau_altitude_s
+        return np.array([course_cmd, math.sqrt(speed_sq), altitude_cmd])

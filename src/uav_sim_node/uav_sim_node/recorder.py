@@ -1,0 +1,207 @@
+"""The recorder: subscribes to every swarm topic and writes the run (see `recording.py`).
+
+    python -m uav_sim_node.recorder --scenario FILE --out RUN_DIR [--aircraft N] [--duration S]
+                                    [--mode lockstep|realtime] [--progress]
+
+Subscriptions are raw: the CDR bytes go straight into the MCAP. Log times are the recorder's
+clock: simulated time in lockstep (the header stamp a message carries, or its step), wall time in
+real time. In lockstep it acknowledges step k on /recorder/ack once it holds every message of
+step k (`lockstep.RecorderLedger`), so the clock never outruns the recording. It stops at the
+clock's end tick (lockstep), once every aircraft reported its last step (real time), or on
+SIGINT/SIGTERM; in every case the file is closed cleanly.
+"""
+from __future__ import annotations
+
+import argparse
+import struct
+import sys
+import time
+from pathlib import Path
+
+from .insim import recorded_topics, run_facts
+from .lockstep import RecorderLedger
+from .onboard import DIAGNOSTICS_PERIOD_S
+from .recording import RecordingError, RunWriter
+from .ros import wire
+from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
+from .scenario import ScenarioError, load
+from .topics import READY_STEP
+
+STAMPED_TYPES = {"nav_msgs/msg/Odometry", "geometry_msgs/msg/Vector3Stamped", "diagnostic_msgs/msg/DiagnosticArray",
+                 "rosgraph_msgs/msg/Clock"}
+"""Types whose CDR starts with a builtin_interfaces/Time (a Header's stamp or the Clock itself)."""
+
+
+def cdr_stamp_ns(data: bytes) -> int:
+    """The leading Time of a stamped message, read in place: after the 4-byte CDR encapsulation
+    header come int32 sec and uint32 nanosec (little-endian, as Fast DDS writes on this host)."""
+    sec, nanosec = struct.unpack_from("<iI", data, 4)
+    return sec * 1_000_000_000 + nanosec
+
+
+class Progress:
+    """One status line on a terminal: simulated time of duration and real-time factor."""
+
+    def __init__(self, duration_s: float, enabled: bool):
+        self.duration_s, self.enabled = duration_s, enabled
+        self.start = time.monotonic()
+        self.last = 0.0
+
+    def update(self, sim_s: float) -> None:
+        now = time.monotonic()
+        if self.enabled and now - self.last >= 0.5:
+            self.last = now
+            rtf = sim_s / max(now - self.start, 1e-9)
+            print(f"\r  t = {sim_s:7.2f} / {self.duration_s:.2f} s   real-time factor {rtf:6.2f}", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr)
+
+
+class Recorder:
+    def __init__(self, scenario, mode: str, run_dir: Path, executor, node, progress: Progress, domain_id: str):
+        self.scenario, self.mode, self.executor = scenario, mode, executor
+        self.topics = recorded_topics(scenario)
+        self.writer = RunWriter(run_dir, scenario.source, run_facts(scenario, mode, ros_domain_id=domain_id), self.topics)
+        self.writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))
+        self.progress = progress
+        diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / scenario.step_s))
+        self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.steps)
+        self.next_ack = 0
+        self.sim_ns = 0
+        self.wall_first: float | None = None
+        self.wall_last = 0.0
+        self.finished_aircraft: set[str] = set()
+        self.done = False
+        self.subscriptions = []
+        for topic, type_name in self.topics.items():
+            if topic == "/swarm/markers" or (mode == "realtime" and (topic == "/clock" or topic.endswith("/ack"))):
+                continue
+            msg_type = wire.message_class(type_name)
+            self.subscriptions.append(node.create_subscription(
+                msg_type, topic, lambda data, t=topic, n=type_name: self.on_message(t, n, data), SWARM_QOS, raw=True))
+        self.ack_publisher = node.create_publisher(wire.UInt64MultiArray, "/recorder/ack", SWARM_QOS) if mode == "lockstep" else None
+
+    def log_time_ns(self, topic: str, type_name: str, data: bytes) -> int | None:
+        """None: not part of the run (a readiness announcement)."""
+        if self.mode == "realtime":
+            return time.time_ns()
+        if type_name in STAMPED_TYPES:
+            return cdr_stamp_ns(data)
+        step, sent = wire.deserialize_message(data, wire.UInt64MultiArray).data
+        if step == READY_STEP:
+            return None
+        self.ledger.on_ack(topic.split("/")[1], int(step), int(sent))
+        return wire.nanoseconds_of(wire.stamp_of(int(step) * self.scenario.step_s))
+
+    def on_message(self, topic: str, type_name: str, data: bytes) -> None:
+        log_ns = self.log_time_ns(topic, type_name, data)
+        if log_ns is None:
+            return
+        now = time.monotonic()
+        self.wall_first = now if self.wall_first is None else self.wall_first
+        self.wall_last = now
+        self.writer.write(topic, log_ns, data)
+        if topic == "/clock":
+            self.on_tick(log_ns)
+        elif self.mode == "lockstep":
+            self.ledger.on_message(topic)
+            self.acknowledge()
+        elif topic.endswith("/diagnostics"):
+            self.on_realtime_diagnostics(topic, data)
+
+    def on_tick(self, t_ns: int) -> None:
+        k = round(t_ns * 1e-9 / self.scenario.step_s)
+        if k > self.scenario.steps:
+            self.done = True
+            return
+        self.ledger.on_message("/clock")
+        self.progress.update(k * self.scenario.step_s)
+        self.acknowledge()
+
+    def acknowledge(self) -> None:
+        while self.next_ack <= self.scenario.steps and self.ledger.complete(self.next_ack):
+            self.ack_publisher.publish(wire.ack_message(self.next_ack, 0))
+            self.ledger.forget_before(self.next_ack)
+            self.next_ack += 1
+
+    def on_realtime_diagnostics(self, topic: str, data: bytes) -> None:
+        msg = wire.deserialize_message(data, wire.DiagnosticArray)
+        for status in msg.status:
+            if status.name.endswith("/timing"):
+                step = int({kv.key: kv.value for kv in status.values}["step"])
+                self.progress.update(step * self.scenario.step_s)
+                if step >= self.scenario.steps:
+                    self.finished_aircraft.add(topic.split("/")[1])
+        self.done = len(self.finished_aircraft) == len(self.scenario.ids)
+
+    def announce_ready(self) -> None:
+        if self.next_ack == 0 and self.ack_publisher is not None:
+            self.ack_publisher.publish(wire.ack_message(READY_STEP, 0))
+
+    def run(self, node, discovery_timeout_s: float, realtime_timeout_s: float) -> None:
+        subs = {s: 1 for s in self.subscriptions}
+        pubs = {self.ack_publisher: 1} if self.ack_publisher is not None else {}
+        if not spin_until(self.executor, lambda: matched(pubs, subs), discovery_timeout_s):
+            raise TimeoutError(f"recorder: publishers not discovered within {discovery_timeout_s} s")
+        if self.ack_publisher is not None:
+            announcer = node.create_timer(0.2, self.announce_ready)
+            self.announce_ready()
+        spin_until(self.executor, lambda: self.done, None if self.mode == "lockstep" else realtime_timeout_s)
+        if self.ack_publisher is not None:
+            announcer.cancel()
+            flush([self.ack_publisher])
+
+    def close(self, interrupted: bool) -> Path:
+        wall = (self.wall_last - self.wall_first) if self.wall_first is not None else 0.0
+        sim = self.scenario.duration_s
+        self.writer.add_facts("uavswarm.result", {"wall_time_s": repr(wall), "interrupted": str(interrupted).lower(),
+                                                   "real_time_factor": repr(sim / wall) if wall > 0 else "nan"})
+        self.progress.close()
+        return self.writer.close()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m uav_sim_node.recorder", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--scenario", required=True)
+    parser.add_argument("--out", required=True, help="run directory to create")
+    parser.add_argument("--aircraft", type=int)
+    parser.add_argument("--duration", type=float)
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    parser.add_argument("--progress", action="store_true", help="show simulated time and real-time factor on stderr")
+    parser.add_argument("--discovery-timeout", type=float, default=60.0)
+    args = parser.parse_args(argv)
+    try:
+        scenario = load(args.scenario, args.aircraft, args.duration)
+    except ScenarioError as err:
+        print(f"recorder: invalid input: {err}", file=sys.stderr)
+        return 2
+    import os
+
+    from rclpy.executors import ExternalShutdownException
+
+    interrupted = False
+    status = 0
+    with ros_session(("recorder",)) as (executor, (node,)):
+        try:
+            recorder = Recorder(scenario, args.mode, Path(args.out), executor, node, Progress(scenario.duration_s, args.progress),
+                                os.environ.get("ROS_DOMAIN_ID", "0"))
+        except RecordingError as err:
+            print(f"recorder: {err}", file=sys.stderr)
+            return 2
+        try:
+            recorder.run(node, args.discovery_timeout, realtime_timeout_s=3.0 * scenario.duration_s + 60.0)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            interrupted, status = True, 130
+        except TimeoutError as err:
+            print(err, file=sys.stderr)
+            status = 1
+        finally:
+            run_dir = recorder.close(interrupted)
+    print(f"recorder: wrote {run_dir}", file=sys.stderr)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,149 @@
+"""Conversion between the core's objects and common_interfaces messages, and CDR bytes.
+
+Both runners build and read messages only through these functions, so a broadcast that crossed
+DDS and one handed over in memory carry the same floats. Imports message types and rclpy's
+serialisation, but no node or DDS machinery.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped
+from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import UInt64MultiArray
+
+from event_comm import BroadcastReport
+
+from ..frames import quaternion_from_euler, rotation_from_quaternion
+from ..plants import Kinematics
+
+WORLD_FRAME = "world"
+
+
+def stamp_of(t_s: float) -> Time:
+    """Simulated seconds → builtin_interfaces/Time (nanosecond resolution, exact for t = k·dt grids in ns)."""
+    ns = round(t_s * 1e9)
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def seconds_of(stamp: Time) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def nanoseconds_of(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def odometry(aircraft_id: str, t_s: float, position_m, velocity_mps, roll_rad: float, pitch_rad: float, yaw_rad: float) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp = stamp_of(t_s)
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = f"{aircraft_id}/base_link"
+    p = msg.pose.pose.position
+    p.x, p.y, p.z = (float(v) for v in position_m)
+    qx, qy, qz, qw = quaternion_from_euler(roll_rad, pitch_rad, yaw_rad)
+    q = msg.pose.pose.orientation
+    q.x, q.y, q.z, q.w = qx, qy, qz, qw
+    body_velocity = rotation_from_quaternion(qx, qy, qz, qw).T @ np.asarray(velocity_mps, float)
+    lin = msg.twist.twist.linear
+    lin.x, lin.y, lin.z = (float(v) for v in body_velocity)
+    return msg
+
+
+def world_velocity(msg: Odometry) -> np.ndarray:
+    """Odometry's twist is in the child (body) frame: rotate it back to ENU."""
+    q = msg.pose.pose.orientation
+    lin = msg.twist.twist.linear
+    return rotation_from_quaternion(q.x, q.y, q.z, q.w) @ np.array([lin.x, lin.y, lin.z])
+
+
+def position(msg: Odometry) -> np.ndarray:
+    p = msg.pose.pose.position
+    return np.array([p.x, p.y, p.z])
+
+
+def state_message(aircraft_id: str, t_s: float, kin: Kinematics) -> Odometry:
+    return odometry(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad)
+
+
+def broadcast_message(report: BroadcastReport) -> Odometry:
+    """The shared state: orientation along the velocity vector (roll unknown to the receiver: 0)."""
+    vx, vy, vz = report.velocity_mps
+    yaw = math.atan2(vy, vx)
+    pitch = math.atan2(vz, math.hypot(vx, vy))
+    return odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw)
+
+
+def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastReport:
+    """`seq` is the receiver's count of this sender's broadcasts (reliable DDS delivers them in order)."""
+    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg))
+
+
+def command_message(t_s: float, command) -> Vector3Stamped:
+    msg = Vector3Stamped()
+    msg.header.stamp = stamp_of(t_s)
+    msg.header.frame_id = WORLD_FRAME
+    msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in command)
+    return msg
+
+
+def ack_message(step: int, broadcasts_sent: int) -> UInt64MultiArray:
+    return UInt64MultiArray(data=[step, broadcasts_sent])
+
+
+def clock_message(t_s: float) -> Clock:
+    return Clock(clock=stamp_of(t_s))
+
+
+def diagnostics_message(t_s: float, statuses: dict[str, dict[str, object]]) -> DiagnosticArray:
+    """`statuses`: status name → key/value pairs (values printed with repr for floats: lossless)."""
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp_of(t_s)
+    for name, values in statuses.items():
+        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=name, hardware_id=name.split("/")[0], message="")
+        status.values = [KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in values.items()]
+        msg.status.append(status)
+    return msg
+
+
+def message_class(type_name: str):
+    """'nav_msgs/msg/Odometry' → the generated Python class."""
+    package, kind, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{kind}"), name)
+
+
+__all__ = ["serialize_message", "deserialize_message", "stamp_of", "seconds_of", "nanoseconds_of", "state_message",
+           "broadcast_message", "report_from_broadcast", "command_message", "ack_message", "clock_message",
+           "diagnostics_message", "message_class", "position", "world_velocity"]
+
+
+def formation_markers(scenario) -> "MarkerArray":
+    """The orbit as a LINE_STRIP and each slot's start as a SPHERE, in the world frame."""
+    from visualization_msgs.msg import Marker, MarkerArray
+    from geometry_msgs.msg import Point
+
+    orbit = scenario.orbit
+    cx, cy, cz = orbit.center_m
+    ring = Marker(ns="formation", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
+    ring.header.frame_id = WORLD_FRAME
+    ring.scale.x = 2.0
+    ring.color.g, ring.color.a = 1.0, 1.0
+    ring.pose.orientation.w = 1.0
+    ring.points = [Point(x=cx + orbit.radius_m * math.cos(a), y=cy + orbit.radius_m * math.sin(a), z=cz)
+                   for a in np.linspace(0.0, 2.0 * math.pi, 121)]
+    markers = [ring]
+    for spec in scenario.aircraft:
+        slot = Marker(ns="slots", id=spec.index, type=Marker.SPHERE, action=Marker.ADD)
+        slot.header.frame_id = WORLD_FRAME
+        slot.pose.position = Point(x=cx + orbit.radius_m * math.cos(spec.phase_rad), y=cy + orbit.radius_m * math.sin(spec.phase_rad), z=cz)
+        slot.pose.orientation.w = 1.0
+        slot.scale.x = slot.scale.y = slot.scale.z = 2.0 * scenario.safety_distance_m
+        slot.color.b, slot.color.a = 1.0, 0.5
+        markers.append(slot)
+    return MarkerArray(markers=markers)

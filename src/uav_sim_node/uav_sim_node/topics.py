@@ -1,0 +1,60 @@
+"""Every topic of a run, in one table: name, type, publisher, subscribers, meaning.
+
+The README's topic table is this table (`uavswarm topics` prints it). All topics use one QoS
+profile, `SWARM_QOS` in `ros/qos.py`: RELIABLE, VOLATILE, KEEP_LAST(100). Lockstep keeps at most
+two steps in flight per writer, so depth 100 never drops; per-aircraft topics avoid keyless
+topics shared by many writers.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Topic:
+    name: str
+    type: str
+    publisher: str
+    subscribers: str
+    meaning: str
+    communication: bool = False  # True: counts as inter-aircraft communication
+
+
+def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
+    ns = f"/{aircraft_id}"
+    return (
+        Topic(f"{ns}/state", "nav_msgs/msg/Odometry", "plant", "recorder",
+              "true state each step: header.stamp = simulated time, frame_id 'world' (ENU), child_frame_id "
+              "'uavK/base_link' (FLU), pose = position and attitude, twist = body-frame velocity (Odometry convention)"),
+        Topic(f"{ns}/cmd", "geometry_msgs/msg/Vector3Stamped", "onboard guidance", "recorder",
+              "plant input computed at this step: point_mass x = T-D, y = L cos(bank), z = L sin(bank) (N); "
+              "kinematic x = course command (rad from north), y = airspeed command (m/s), z = altitude command (m)"),
+        Topic(f"{ns}/broadcast", "nav_msgs/msg/Odometry", "event gate", "out-neighbours, recorder",
+              "shared state, sent only when the trigger fires; the n-th message of a sender is its broadcast n; "
+              "orientation points along the velocity (roll 0), twist = velocity in that frame", communication=True),
+        Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock, out-neighbours, recorder",
+              "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, n] announces readiness"),
+        Topic(f"{ns}/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "aircraft", "recorder",
+              "every 1 s of simulated time and at the end: trigger counters, rejected messages, steps, deadline misses"),
+    )
+
+
+def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
+    return (
+        Topic("/clock", "rosgraph_msgs/msg/Clock", "lockstep clock", "aircraft, recorder", "simulated time t_k of step k (lockstep mode only)"),
+        Topic("/recorder/ack", "std_msgs/msg/UInt64MultiArray", "recorder", "clock",
+              "data = [step k]: the recorder holds every message of step k (lockstep mode only)"),
+        Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "viewers",
+              "the formation orbit and aircraft slots, for Foxglove, written once at the start"),
+        *(t for a in aircraft_ids for t in aircraft_topics(a)),
+    )
+
+
+READY_STEP = 2**64 - 1
+
+
+def markdown_table(aircraft_ids=("uavK",)) -> str:
+    rows = ["| topic | type | from → to | meaning |", "| --- | --- | --- | --- |"]
+    for t in swarm_topics(aircraft_ids):
+        rows.append(f"| `{t.name}` | {t.type} | {t.publisher} → {t.subscribers} | {t.meaning} |")
+    return "\n".join(rows)
