@@ -35,7 +35,7 @@ class AircraftProcess:
     def __init__(self, scenario: Scenario, aircraft_id: str, mode: str, executor, nodes):
         self.scenario, self.id, self.mode = scenario, aircraft_id, mode
         self.executor = executor
-        self.stack = OnboardStack(build_agent(scenario, aircraft_id), scenario.steps)
+        self.stack = OnboardStack(build_agent(scenario, aircraft_id), scenario.final_step)
         self.inbox = LockstepInbox(self.stack.agent.neighbours.in_neighbours)
         plant, onboard, comm = nodes
         self.publishers = {}
@@ -84,7 +84,7 @@ class AircraftProcess:
     def on_tick(self, msg) -> None:
         k = round(wire.seconds_of(msg.clock) / self.scenario.step_s)
         self.started = True
-        if k > self.scenario.steps:
+        if k > self.scenario.final_step:
             self.finished = True
             return
         self.pending_tick = k
@@ -125,7 +125,7 @@ class AircraftProcess:
 
     def on_timer(self) -> None:
         k = self.next_step
-        if k > self.scenario.steps:
+        if k > self.scenario.final_step:
             return
         lateness = time.monotonic() - (self.wall_start + k * self.scenario.step_s)
         self.lateness_s.append(lateness)
@@ -135,7 +135,7 @@ class AircraftProcess:
         outputs = [(t, m) for t, m in self.stack.step(k, timing) if not t.endswith("/ack")]
         self.publish(outputs)
         self.next_step = k + 1
-        if k == self.scenario.steps:
+        if k == self.scenario.final_step:
             self.timer.cancel()
             self.finished = True
 

@@ -35,7 +35,7 @@ def _scenario_args(parser: argparse.ArgumentParser, positional: bool = False) ->
 
 def cmd_validate(args) -> int:
     scenario = load(args.scenario, args.aircraft, args.duration)
-    print(f"{args.scenario}: valid ({len(scenario.ids)} aircraft, {scenario.steps} steps of {scenario.step_s} s)")
+    print(f"{args.scenario}: valid ({len(scenario.ids)} aircraft, {scenario.duration_s:g} s in steps of {scenario.step_s:g} s)")
     return 0
 
 

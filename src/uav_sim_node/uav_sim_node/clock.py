@@ -37,7 +37,7 @@ class LockstepClock:
             self.ready.add(participant)
             return
         self.acked.setdefault(step, set()).add(participant)
-        while len(self.acked.get(self.current, ())) == len(self.participants) and self.current <= self.scenario.steps:
+        while len(self.acked.get(self.current, ())) == len(self.participants) and self.current <= self.scenario.final_step:
             del self.acked[self.current]
             self.tick(self.current + 1)
 
@@ -53,7 +53,7 @@ class LockstepClock:
             raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'}")
         start = time.perf_counter()
         self.tick(0)
-        spin_until(self.executor, lambda: self.current > self.scenario.steps)
+        spin_until(self.executor, lambda: self.current > self.scenario.final_step)
         wall = time.perf_counter() - start
         flush([self.publisher])
         return wall
@@ -81,7 +81,7 @@ def main(argv=None) -> int:
     except TimeoutError as err:
         print(err, file=sys.stderr)
         return 1
-    steps = scenario.steps + 1
+    steps = scenario.final_step + 1
     print(f"clock: {steps} steps in {wall:.3f} s ({steps / wall:.1f} steps/s)", file=sys.stderr)
     return 0
 

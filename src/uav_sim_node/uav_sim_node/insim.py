@@ -26,19 +26,19 @@ def recorded_topics(scenario: Scenario) -> dict[str, str]:
 
 def run_facts(scenario: Scenario, mode: str, **extra) -> dict[str, str]:
     return {"scenario": scenario.name, "mode": mode, "aircraft": ",".join(scenario.ids), "step_s": repr(scenario.step_s),
-            "duration_s": repr(scenario.duration_s), "steps": scenario.steps, "safety_distance_m": repr(scenario.safety_distance_m),
+            "duration_s": repr(scenario.duration_s), "final_step": scenario.final_step, "safety_distance_m": repr(scenario.safety_distance_m),
             **extra}
 
 
 def run_inprocess(scenario: Scenario, run_dir: Path, progress: Optional[Callable[[float], None]] = None) -> Path:
-    stacks = [OnboardStack(build_agent(scenario, a), scenario.steps) for a in scenario.ids]
+    stacks = [OnboardStack(build_agent(scenario, a), scenario.final_step) for a in scenario.ids]
     by_id = {s.id: s for s in stacks}
     out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
     writer = RunWriter(run_dir, scenario.source, run_facts(scenario, "inprocess"), recorded_topics(scenario))
     wall_start = time.perf_counter()
     try:
         writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))
-        for k in range(scenario.steps + 1):
+        for k in range(scenario.final_step + 1):
             t_ns = wire.nanoseconds_of(wire.stamp_of(k * scenario.step_s))
             writer.write("/clock", t_ns, wire.serialize_message(wire.clock_message(k * scenario.step_s)))
             sent = []

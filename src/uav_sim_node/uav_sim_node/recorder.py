@@ -67,7 +67,7 @@ class Recorder:
         self.writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))
         self.progress = progress
         diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / scenario.step_s))
-        self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.steps)
+        self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.final_step)
         self.next_ack = 0
         self.sim_ns = 0
         self.wall_first: float | None = None
@@ -97,7 +97,8 @@ class Recorder:
 
     def on_message(self, topic: str, type_name: str, data: bytes) -> None:
         log_ns = self.log_time_ns(topic, type_name, data)
-        if log_ns is None:
+        if log_ns is None or (topic == "/clock" and log_ns > wire.nanoseconds_of(wire.stamp_of(self.scenario.duration_s))):
+            self.done |= topic == "/clock"
             return
         now = time.monotonic()
         self.wall_first = now if self.wall_first is None else self.wall_first
@@ -113,15 +114,12 @@ class Recorder:
 
     def on_tick(self, t_ns: int) -> None:
         k = round(t_ns * 1e-9 / self.scenario.step_s)
-        if k > self.scenario.steps:
-            self.done = True
-            return
         self.ledger.on_message("/clock")
         self.progress.update(k * self.scenario.step_s)
         self.acknowledge()
 
     def acknowledge(self) -> None:
-        while self.next_ack <= self.scenario.steps and self.ledger.complete(self.next_ack):
+        while self.next_ack <= self.scenario.final_step and self.ledger.complete(self.next_ack):
             self.ack_publisher.publish(wire.ack_message(self.next_ack, 0))
             self.ledger.forget_before(self.next_ack)
             self.next_ack += 1
@@ -132,7 +130,7 @@ class Recorder:
             if status.name.endswith("/timing"):
                 step = int({kv.key: kv.value for kv in status.values}["step"])
                 self.progress.update(step * self.scenario.step_s)
-                if step >= self.scenario.steps:
+                if step >= self.scenario.final_step:
                     self.finished_aircraft.add(topic.split("/")[1])
         self.done = len(self.finished_aircraft) == len(self.scenario.ids)
 

@@ -165,8 +165,8 @@ class Scenario:
         return tuple(a.id for a in self.aircraft)
 
     @property
-    def steps(self) -> int:
-        """Number of integration steps; ticks run k = 0..steps."""
+    def final_step(self) -> int:
+        """K = duration/dt. Steps run k = 0..K: K+1 evaluations, K integration intervals."""
         return int(round(self.duration_s / self.step_s))
 
     def spec(self, aircraft_id: str) -> AircraftSpec:
