@@ -1,0 +1,95 @@
+"""Fixtures for tests that start real processes: every process runs with discovery on localhost
+and a ROS_DOMAIN_ID claimed for the test alone, and is killed by PID when the test ends."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from uav_sim_node.domain import claim, release
+
+REPO = Path(__file__).resolve().parents[1]
+SWARM_SH = REPO / "ros_ws" / "launch" / "swarm.sh"
+DEFAULT_SCENARIO = REPO / "ros_ws" / "config" / "default.yaml"
+BIN = Path(sys.executable).parent
+
+
+@pytest.fixture
+def dds_env():
+    """Environment for DDS processes: localhost discovery, a domain of this test's own."""
+    domain = claim(os.getpid())
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain),
+               UAVSWARM_PYTHON=sys.executable, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
+    try:
+        yield env
+    finally:
+        release(domain)
+
+
+class Processes:
+    """Popen wrapper that remembers every process (and its process group) to kill it at the end."""
+
+    def __init__(self):
+        self.started: list[subprocess.Popen] = []
+
+    def start(self, args, **kwargs) -> subprocess.Popen:
+        proc = subprocess.Popen([str(a) for a in args], start_new_session=True, **kwargs)
+        self.started.append(proc)
+        return proc
+
+    def cleanup(self) -> None:
+        for proc in self.started:
+            if proc.poll() is None:
+                try:
+                    os.killpg(proc.pid, signal.SIGINT)
+                    proc.wait(timeout=10)
+                except (ProcessLookupError, subprocess.TimeoutExpired):
+                    pass
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            proc.wait()
+
+
+@pytest.fixture
+def processes():
+    procs = Processes()
+    try:
+        yield procs
+    finally:
+        procs.cleanup()
+
+
+def descendants(pid: int) -> list[int]:
+    """All live descendants of `pid`, from /proc."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, stack = [], [pid]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            out.append(child)
+            stack.append(child)
+    return out
+
+
+def run_swarm(processes: Processes, env: dict, out: Path, *args, timeout: float = 300) -> subprocess.CompletedProcess:
+    proc = processes.start(["bash", SWARM_SH, *args, "--out", out], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    stdout, stderr = proc.communicate(timeout=timeout)
+    return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
+
+
+def only_run_dir(out: Path) -> Path:
+    runs = [p for p in out.iterdir() if p.is_dir()]
+    assert len(runs) == 1, runs
+    return runs[0]

@@ -1,0 +1,76 @@
+"""The launcher's promises: invalid input starts nothing, Ctrl-C leaves nothing behind and a
+readable recording, real-time mode reports its timing."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+from conftest import BIN, DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir, run_swarm
+from uav_sim_node.recording import read_metadata
+
+pytestmark = pytest.mark.dds
+
+
+def test_invalid_scenario_starts_nothing(tmp_path, processes, dds_env):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(DEFAULT_SCENARIO.read_text().replace("mass_kg: 203.0", "mass_kg: -203.0"))
+    out = tmp_path / "runs"
+    result = run_swarm(processes, dds_env, out, "--scenario", bad)
+    assert result.returncode == 2
+    assert "aircraft[1].mass_kg" in result.stderr and "expected" in result.stderr
+    assert not out.exists(), "no run directory may be created for an invalid scenario"
+
+
+def test_validate_command_exit_codes(tmp_path):
+    ok = subprocess.run([BIN / "uavswarm", "validate", DEFAULT_SCENARIO], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(DEFAULT_SCENARIO.read_text().replace("step_s: 0.02", "step_s: fast"))
+    result = subprocess.run([BIN / "uavswarm", "validate", bad], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "step_s = 'fast': expected a number" in result.stderr
+
+
+def test_ctrl_c_stops_every_process_and_leaves_a_readable_recording(tmp_path, processes, dds_env):
+    from rosbags.highlevel import AnyReader
+
+    out = tmp_path / "runs"
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--out", out],
+                               env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (out.exists() and list(out.glob("*/logs/uav4.log"))):
+        time.sleep(0.2)
+    time.sleep(4.0)  # let the run get going: discovery, then steps
+    children = descendants(launcher.pid)
+    assert len(children) >= 6, "recorder, clock and four aircraft should be running"
+    os.kill(launcher.pid, signal.SIGINT)
+    stdout, stderr = launcher.communicate(timeout=60)
+    assert launcher.returncode == 130, stderr
+    still_alive = [pid for pid in children if os.path.exists(f"/proc/{pid}") and "zombie" not in open(f"/proc/{pid}/status").read()]
+    assert not still_alive, f"processes left behind: {still_alive}"
+    run_dir = only_run_dir(out)
+    assert read_metadata(run_dir)["uavswarm.result"]["interrupted"] == "true"
+    with AnyReader([run_dir]) as reader:
+        states = sum(1 for c, _t, _raw in reader.messages() if c.topic == "/uav1/state")
+    assert states > 10, "the recording keeps what was recorded before the interrupt"
+    assert "recording:" in stdout
+
+
+def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, processes, dds_env):
+    out = tmp_path / "runs"
+    result = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--mode", "realtime", "--duration", "4")
+    assert result.returncode == 0, result.stderr + result.stdout
+    stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", only_run_dir(out), "--json"], check=True,
+                                      capture_output=True, text=True).stdout)
+    assert stats["mode"] == "realtime"
+    assert 0.7 < stats["real_time_factor"] < 1.3
+    for aircraft, s in stats["aircraft"].items():
+        assert s["deadline_misses"] is not None and s["deadline_misses"] >= 0, aircraft
+        assert s["broadcasts_sent"] == 201, aircraft
+        assert s["broadcasts_lost"] is not None and s["broadcasts_lost"] >= 0, aircraft
+    assert "misses" in result.stdout

@@ -1,0 +1,134 @@
+"""End-to-end: four aircraft processes over real DDS in lockstep, against the in-process runner.
+
+One 10 s lockstep run of the default scenario (module fixture) backs several checks: it must
+equal the in-process run to 1e-9 in every recorded state, command and broadcast; its MCAP must
+hold one broadcast per step per aircraft, as `uavswarm stats --json` reports; and standard
+readers must read every message back.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from conftest import BIN, DEFAULT_SCENARIO, Processes, only_run_dir, run_swarm
+from uav_sim_node.domain import claim, release
+from uav_sim_node.recording import mcap_path_of, read_attachment, read_metadata, read_raw
+from uav_sim_node.ros import wire
+from uav_sim_node.scenario import load
+
+pytestmark = pytest.mark.dds
+DURATION_S = 10.0
+
+
+@pytest.fixture(scope="module")
+def lockstep_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lockstep")
+    domain = claim(os.getpid())
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable)
+    procs = Processes()
+    try:
+        result = run_swarm(procs, env, out, "--scenario", DEFAULT_SCENARIO, "--aircraft", "4", "--mode", "lockstep",
+                           "--duration", str(DURATION_S))
+    finally:
+        procs.cleanup()
+        release(domain)
+    assert result.returncode == 0, result.stderr + result.stdout
+    return only_run_dir(out), result
+
+
+@pytest.fixture(scope="module")
+def inprocess_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("inprocess")
+    subprocess.run([BIN / "uavswarm", "sim", "--scenario", DEFAULT_SCENARIO, "--aircraft", "4", "--duration", str(DURATION_S),
+                    "--out", out, "--name", "ip"], check=True, capture_output=True)
+    return out / "ip"
+
+
+def numeric(type_name: str, data: bytes) -> np.ndarray:
+    """The numbers a message carries (stamp included), for comparison to round-off."""
+    msg = wire.deserialize_message(data, wire.message_class(type_name))
+    if type_name == "nav_msgs/msg/Odometry":
+        p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+        return np.array([wire.nanoseconds_of(msg.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z])
+    if type_name == "geometry_msgs/msg/Vector3Stamped":
+        return np.array([wire.nanoseconds_of(msg.header.stamp), msg.vector.x, msg.vector.y, msg.vector.z])
+    if type_name == "std_msgs/msg/UInt64MultiArray":
+        return np.array(msg.data, dtype=float)
+    raise AssertionError(type_name)
+
+
+def by_topic(run: Path) -> dict[str, list[np.ndarray]]:
+    out = defaultdict(list)
+    for topic, type_name, _t, data in read_raw(run):
+        if topic.startswith("/uav") and not topic.endswith("/diagnostics"):
+            out[topic].append(numeric(type_name, data))
+    return out
+
+
+def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run):
+    distributed, local = by_topic(lockstep_run[0]), by_topic(inprocess_run)
+    assert sorted(distributed) == sorted(local)
+    steps = load(DEFAULT_SCENARIO, duration_s=DURATION_S).final_step + 1
+    for topic in local:
+        assert len(distributed[topic]) == len(local[topic]) == steps, topic
+        worst = max(float(np.max(np.abs(a - b))) for a, b in zip(distributed[topic], local[topic]))
+        assert worst <= 1e-9, f"{topic}: lockstep and in-process differ by {worst}"
+
+
+def test_neighbours_shape_the_trajectories(inprocess_run, tmp_path):
+    """The equivalence above means something only if broadcasts change what aircraft do."""
+    text = DEFAULT_SCENARIO.read_text().replace("consensus_gain_per_s: 0.1", "consensus_gain_per_s: 0.0")
+    scenario = tmp_path / "uncoupled.yaml"
+    scenario.write_text(text)
+    subprocess.run([BIN / "uavswarm", "sim", "--scenario", scenario, "--duration", str(DURATION_S), "--out", tmp_path, "--name", "u"],
+                   check=True, capture_output=True)
+    coupled, uncoupled = by_topic(inprocess_run)["/uav1/state"], by_topic(tmp_path / "u")["/uav1/state"]
+    assert max(float(np.max(np.abs(a[1:4] - b[1:4]))) for a, b in zip(coupled, uncoupled)) > 0.1
+
+
+def test_stats_report_one_broadcast_per_step(lockstep_run):
+    run_dir, result = lockstep_run
+    stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", run_dir, "--json"], check=True, capture_output=True, text=True).stdout)
+    steps = load(DEFAULT_SCENARIO, duration_s=DURATION_S).final_step + 1
+    assert stats["mode"] == "lockstep" and stats["steps"] == steps
+    assert set(stats["aircraft"]) == {"uav1", "uav2", "uav3", "uav4"}
+    for aircraft, s in stats["aircraft"].items():
+        assert s["broadcasts"] == steps, aircraft
+        assert s["broadcasts_sent"] == steps and s["broadcasts_lost"] == 0, aircraft
+        assert s["inter_event_min_s"] == pytest.approx(0.02)
+    assert stats["collisions"] == 0 and stats["min_separation_m"] > stats["safety_distance_m"]
+    assert stats["real_time_factor"] > 0
+    assert f"recording: {run_dir}" in result.stdout and "real-time factor" in result.stdout
+
+
+def test_standard_readers_read_every_message(lockstep_run):
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+
+    run_dir = lockstep_run[0]
+    mcap_file = mcap_path_of(run_dir)
+    with open(mcap_file, "rb") as f:
+        summary = make_reader(f).get_summary()
+    total = summary.statistics.message_count
+    assert total > 0
+    assert all("offered_qos_profiles" in c.metadata for c in summary.channels.values())
+    assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+    with open(mcap_file, "rb") as f:
+        assert sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()) == total
+    for path in (run_dir, mcap_file):  # the rosbag2 directory and the bare file
+        with AnyReader([path]) as reader:
+            count = 0
+            for connection, _t, raw in reader.messages():
+                reader.deserialize(raw, connection.msgtype)
+                count += 1
+        assert count == total, path
+    assert read_metadata(run_dir)["rosbag2"]["ROS_DISTRO"] == "jazzy"
+    assert read_attachment(run_dir, "scenario.yaml").decode() == DEFAULT_SCENARIO.read_text()
