@@ -2,9 +2,9 @@
 
     python -m uav_sim_node.aircraft --scenario FILE --id uavK [--aircraft N] [--duration S] [--mode lockstep|realtime]
 
-Nodes (namespace /uavK): `plant` publishes `state` and listens to `/clock`; `onboard` publishes
-`cmd` and `diagnostics`; `event_comm` publishes `broadcast` and `ack` and listens to the
-in-neighbours' `broadcast` and `ack`. They only move messages: the step itself is the
+Nodes (namespace /uavK): `plant` publishes `state` and listens to `/lockstep/tick`; `onboard`
+publishes `cmd` and `diagnostics`; `event_comm` publishes `broadcast` and `ack` and listens to
+the in-neighbours' `broadcast`. They only move messages: the step itself is the
 ROS-free `OnboardStack`, the same object the in-process runner drives.
 
 Lockstep: on tick k (once the in-neighbour broadcasts of steps ≤ k−1 are here, see
@@ -19,8 +19,10 @@ import argparse
 import sys
 import time
 
+import numpy as np
+
 from .agent import build_agent
-from .lockstep import LockstepInbox
+from .lockstep import LockstepInbox, parse_tick
 from .onboard import OnboardStack
 from .ros import wire
 from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
@@ -49,13 +51,10 @@ class AircraftProcess:
         for sender in self.inbox.in_neighbours:
             self.subscriptions.append(comm.create_subscription(
                 wire.Odometry, f"/{sender}/broadcast", lambda msg, s=sender: self.on_broadcast(s, msg), SWARM_QOS))
-            if mode == "lockstep":
-                self.subscriptions.append(comm.create_subscription(
-                    wire.UInt64MultiArray, f"/{sender}/ack", lambda msg, s=sender: self.on_ack(s, msg), SWARM_QOS))
         if mode == "lockstep":
-            self.subscriptions.append(plant.create_subscription(wire.Clock, "/clock", self.on_tick, SWARM_QOS))
+            self.subscriptions.append(plant.create_subscription(wire.UInt64MultiArray, "/lockstep/tick", self.on_tick, SWARM_QOS))
         self.timer_node = plant
-        self.pending_tick: int | None = None
+        self.pending_tick: tuple[int, dict] | None = None
         self.started = False
         self.finished = False
         self.lateness_s: list[float] = []
@@ -67,7 +66,7 @@ class AircraftProcess:
         outs = len(self.scenario.out_neighbours(self.id))
         need = {f"/{self.id}/state": 1, f"/{self.id}/cmd": 1, f"/{self.id}/diagnostics": 1, f"/{self.id}/broadcast": outs + 1}
         if self.mode == "lockstep":
-            need[f"/{self.id}/ack"] = outs + 2  # clock, recorder, out-neighbours
+            need[f"/{self.id}/ack"] = 2  # clock, recorder
         return {self.publishers[t]: n for t, n in need.items()}, {s: 1 for s in self.subscriptions}
 
     def wait_for_peers(self, timeout_s: float) -> None:
@@ -82,19 +81,13 @@ class AircraftProcess:
             self.publishers[f"/{self.id}/ack"].publish(wire.ack_message(READY_STEP, 0))
 
     def on_tick(self, msg) -> None:
-        k = round(wire.seconds_of(msg.clock) / self.scenario.step_s)
+        k, announced = parse_tick(msg.data, self.scenario.ids)
         self.started = True
         if k > self.scenario.final_step:
             self.finished = True
             return
-        self.pending_tick = k
+        self.pending_tick = (k, announced)
         self.try_step()
-
-    def on_ack(self, sender: str, msg) -> None:
-        step, sent = msg.data
-        if step != READY_STEP:
-            self.inbox.on_ack(sender, int(step), int(sent))
-            self.try_step()
 
     def on_broadcast(self, sender: str, msg) -> None:
         if self.mode == "realtime":
@@ -104,10 +97,10 @@ class AircraftProcess:
         self.try_step()
 
     def try_step(self) -> None:
-        k = self.pending_tick
-        if k is None or not self.inbox.ready_for(k):
+        if self.pending_tick is None or not self.inbox.ready(self.pending_tick[1]):
             return
-        for sender, msg in self.inbox.release(k):
+        k, announced = self.pending_tick
+        for sender, msg in self.inbox.release(announced):
             self.stack.on_broadcast(sender, msg)
         self.pending_tick = None
         self.publish(self.stack.step(k))
@@ -117,27 +110,36 @@ class AircraftProcess:
             self.publishers[topic].publish(msg)
 
     # -- real time ----------------------------------------------------------------------------
-    def start_realtime(self) -> None:
+    def run_realtime(self) -> None:
+        """Step k at wall time start + k·dt, spinning for messages in between. The schedule is
+        absolute (no drift): a late step is still taken, and counted as a deadline miss when it
+        starts more than one period late. Step 0, which pays for first-use costs (type support
+        loading, first publications), sets the epoch."""
+        dt = self.scenario.step_s
         self.wall_start = time.monotonic()
-        self.next_step = 0
-        self.timer = self.timer_node.create_timer(self.scenario.step_s, self.on_timer)
-        self.on_timer()
+        self.step_realtime(0)
+        self.wall_start = time.monotonic()
+        for k in range(1, self.scenario.final_step + 1):
+            deadline = self.wall_start + k * dt
+            while (remaining := deadline - time.monotonic()) > 0:
+                self.executor.spin_once(timeout_sec=remaining)
+            self.step_realtime(k)
+        self.finished = True
 
-    def on_timer(self) -> None:
-        k = self.next_step
-        if k > self.scenario.final_step:
-            return
+    def timing(self) -> dict:
+        """Real-time health: deadline misses (a step starting over one period late), timer
+        lateness percentiles (s), and this process's CPU time and wall time so far (s)."""
+        p50, p99 = np.percentile(self.lateness_s, [50, 99])
+        return {"deadline_misses": self.deadline_misses, "lateness_p50_s": float(p50), "lateness_p99_s": float(p99),
+                "max_lateness_s": max(self.lateness_s), "cpu_s": time.process_time(),
+                "wall_elapsed_s": time.monotonic() - self.wall_start}
+
+    def step_realtime(self, k: int) -> None:
         lateness = time.monotonic() - (self.wall_start + k * self.scenario.step_s)
         self.lateness_s.append(lateness)
         self.deadline_misses += lateness > self.scenario.step_s
-        timing = {"deadline_misses": self.deadline_misses, "max_lateness_s": max(self.lateness_s),
-                  "wall_elapsed_s": time.monotonic() - self.wall_start}
-        outputs = [(t, m) for t, m in self.stack.step(k, timing) if not t.endswith("/ack")]
-        self.publish(outputs)
-        self.next_step = k + 1
-        if k == self.scenario.final_step:
-            self.timer.cancel()
-            self.finished = True
+        timing = self.timing() if self.stack.diagnostics_due(k) else None
+        self.publish([(t, m) for t, m in self.stack.step(k, timing) if not t.endswith("/ack")])
 
     # -- run ----------------------------------------------------------------------------------
     def run(self, discovery_timeout_s: float) -> None:
@@ -147,9 +149,9 @@ class AircraftProcess:
             self.announce_ready()
             spin_until(self.executor, lambda: self.started)
             announcer.cancel()
+            spin_until(self.executor, lambda: self.finished)
         else:
-            self.start_realtime()
-        spin_until(self.executor, lambda: self.finished)
+            self.run_realtime()
         flush(self.publishers.values())
 
 

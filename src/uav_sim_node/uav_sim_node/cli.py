@@ -101,6 +101,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--topics", nargs="+", help="only these topics")
     p.add_argument("--start", type=float, default=0.0, help="skip the first S seconds of the recording")
     p.add_argument("--stop", type=float, help="stop S seconds into the recording")
+    p.add_argument("--wait-for-subscribers", type=int, default=0, metavar="N",
+                   help="before the first message wait (up to 30 s) until every topic has N matched subscribers; "
+                        "0 (default): only a 1 s discovery pause")
     p.set_defaults(func=cmd_replay)
     p = sub.add_parser("topics", help="print the topic table")
     p.set_defaults(func=cmd_topics)

@@ -1,5 +1,6 @@
-"""The lockstep clock: publishes tick k on /clock once every aircraft and the recorder acknowledged
-step k−1, and a tick past the last step to end the run.
+"""The lockstep clock: publishes tick k on /lockstep/tick (with every aircraft's broadcast count,
+see `lockstep.py`) and t_k on /clock once every aircraft and the recorder acknowledged step k−1,
+and a tick past the last step to end the run.
 
     python -m uav_sim_node.clock --scenario FILE [--aircraft N] [--duration S]
 
@@ -13,6 +14,7 @@ import sys
 import time
 
 from .ros import wire
+from .lockstep import tick_data
 from .ros.runtime import SWARM_QOS, flush, ros_session, spin_until
 from .scenario import ScenarioError, load
 from .topics import READY_STEP
@@ -24,7 +26,9 @@ class LockstepClock:
     def __init__(self, scenario, executor, node):
         self.scenario, self.executor = scenario, executor
         self.participants = (*scenario.ids, RECORDER)
-        self.publisher = node.create_publisher(wire.Clock, "/clock", SWARM_QOS)
+        self.clock_publisher = node.create_publisher(wire.Clock, "/clock", SWARM_QOS)
+        self.tick_publisher = node.create_publisher(wire.UInt64MultiArray, "/lockstep/tick", SWARM_QOS)
+        self.broadcasts_sent: dict[str, int] = {}
         self.ready: set[str] = set()
         self.acked: dict[int, set[str]] = {}
         self.current = -1
@@ -37,25 +41,30 @@ class LockstepClock:
             self.ready.add(participant)
             return
         self.acked.setdefault(step, set()).add(participant)
+        if participant != RECORDER:
+            self.broadcasts_sent[participant] = int(msg.data[1])
         while len(self.acked.get(self.current, ())) == len(self.participants) and self.current <= self.scenario.final_step:
             del self.acked[self.current]
             self.tick(self.current + 1)
 
     def tick(self, k: int) -> None:
         self.current = k
-        self.publisher.publish(wire.clock_message(k * self.scenario.step_s))
+        self.tick_publisher.publish(wire.UInt64MultiArray(data=tick_data(k, self.scenario.ids, self.broadcasts_sent)))
+        self.clock_publisher.publish(wire.clock_message(k * self.scenario.step_s))
 
     def run(self, discovery_timeout_s: float) -> float:
         """Returns the wall time (s) from tick 0 to the last acknowledgement."""
+        n = len(self.scenario.ids)
         if not spin_until(self.executor, lambda: len(self.ready) == len(self.participants)
-                          and self.publisher.get_subscription_count() >= len(self.participants), discovery_timeout_s):
+                          and self.tick_publisher.get_subscription_count() >= n + 1
+                          and self.clock_publisher.get_subscription_count() >= 1, discovery_timeout_s):
             missing = sorted(set(self.participants) - self.ready)
             raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'}")
         start = time.perf_counter()
         self.tick(0)
         spin_until(self.executor, lambda: self.current > self.scenario.final_step)
         wall = time.perf_counter() - start
-        flush([self.publisher])
+        flush([self.tick_publisher, self.clock_publisher])
         return wall
 
 

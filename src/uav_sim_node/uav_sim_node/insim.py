@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Callable, Optional
 
 from .agent import build_agent
+from .lockstep import tick_data
 from .onboard import OnboardStack
 from .recording import RunWriter
 from .ros import wire
@@ -40,6 +41,8 @@ def run_inprocess(scenario: Scenario, run_dir: Path, progress: Optional[Callable
         writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))
         for k in range(scenario.final_step + 1):
             t_ns = wire.nanoseconds_of(wire.stamp_of(k * scenario.step_s))
+            sent_so_far = {s.id: s.agent.gate.counters.events for s in stacks}
+            writer.write("/lockstep/tick", t_ns, wire.serialize_message(wire.UInt64MultiArray(data=tick_data(k, scenario.ids, sent_so_far))))
             writer.write("/clock", t_ns, wire.serialize_message(wire.clock_message(k * scenario.step_s)))
             sent = []
             for stack in stacks:

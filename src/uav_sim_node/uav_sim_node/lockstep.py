@@ -1,64 +1,64 @@
 """The lockstep protocol's bookkeeping, free of ROS (DESIGN.md, "Time").
 
-The clock publishes tick k only after every aircraft and the recorder acknowledged step k−1.
-An aircraft's ack of step k carries n_j(k), the number of broadcasts it has sent up to and
-including step k. DDS orders messages per writer but not across writers, so a tick can overtake
-a neighbour's broadcast, and a fast neighbour's broadcast of step k can arrive before this
-aircraft computes step k. Hence, at tick k, an aircraft
-  * waits until it holds, from each in-neighbour j, the ack of step k−1 and n_j(k−1) broadcasts;
+Each aircraft acknowledges step k with n_j(k), the number of broadcasts it has sent up to and
+including step k. The clock publishes tick k only after every aircraft and the recorder
+acknowledged step k−1, and the tick carries every n_j(k−1) in roster order. DDS orders
+messages per writer but not across writers, so a tick can overtake a neighbour's broadcast,
+and a fast neighbour's broadcast of step k can arrive before this aircraft computes step k.
+Hence, at tick k, an aircraft
+  * waits until it holds n_j(k−1) broadcasts from each in-neighbour j;
   * hands the guidance exactly the first n_j(k−1) broadcasts of j (later ones stay buffered),
 so its information at step k is the broadcasts of steps ≤ k−1, as in the in-process runner.
+Carrying the counts in the tick (rather than having every aircraft also hear its in-neighbours'
+acks) saves each aircraft one delivery per in-neighbour per step.
 """
 from __future__ import annotations
 
 from collections import deque
-from typing import Iterable
+from typing import Iterable, Mapping
 
 
 class LockstepInbox:
-    """Buffers in-neighbour broadcasts and acks; releases what step k may use."""
+    """Buffers in-neighbour broadcasts; releases what a step may use."""
 
     def __init__(self, in_neighbours: Iterable[str]):
         self.in_neighbours = tuple(in_neighbours)
         self.pending: dict[str, deque] = {s: deque() for s in self.in_neighbours}
         self.released: dict[str, int] = {s: 0 for s in self.in_neighbours}
-        self.announced: dict[str, dict[int, int]] = {s: {} for s in self.in_neighbours}
-
-    def on_ack(self, sender: str, step: int, broadcasts_sent: int) -> None:
-        if sender in self.announced:
-            self.announced[sender][step] = broadcasts_sent
 
     def on_broadcast(self, sender: str, msg) -> None:
         if sender in self.pending:
             self.pending[sender].append(msg)
 
-    def _needed(self, sender: str, k: int) -> int | None:
-        """n_j(k−1), or None while that ack has not arrived. Step 0 needs nothing."""
-        return 0 if k == 0 else self.announced[sender].get(k - 1)
+    def ready(self, announced: Mapping[str, int]) -> bool:
+        """`announced`: sender → n_j(k−1) from tick k."""
+        return all(self.released[s] + len(self.pending[s]) >= announced[s] for s in self.in_neighbours)
 
-    def ready_for(self, k: int) -> bool:
-        for sender in self.in_neighbours:
-            needed = self._needed(sender, k)
-            if needed is None or self.released[sender] + len(self.pending[sender]) < needed:
-                return False
-        return True
-
-    def release(self, k: int) -> list[tuple[str, object]]:
-        """The broadcasts step k may use and has not seen yet, in roster order of the senders."""
+    def release(self, announced: Mapping[str, int]) -> list[tuple[str, object]]:
+        """The broadcasts the step may use and has not seen yet, in roster order of the senders."""
         out = []
         for sender in self.in_neighbours:
-            needed = self._needed(sender, k)
-            while self.released[sender] < needed:
+            while self.released[sender] < announced[sender]:
                 out.append((sender, self.pending[sender].popleft()))
                 self.released[sender] += 1
-            self.announced[sender] = {s: n for s, n in self.announced[sender].items() if s >= k - 1}
         return out
+
+
+def tick_data(k: int, roster: Iterable[str], broadcasts_sent: Mapping[str, int]) -> list[int]:
+    """Tick k as sent on /lockstep/tick: [k, n_1(k−1), ..., n_N(k−1)]."""
+    return [k, *(broadcasts_sent.get(a, 0) for a in roster)]
+
+
+def parse_tick(data, roster: tuple[str, ...]) -> tuple[int, dict[str, int]]:
+    if len(data) != len(roster) + 1:
+        raise ValueError(f"tick with {len(data)} fields for a roster of {len(roster)} aircraft")
+    return int(data[0]), {a: int(n) for a, n in zip(roster, data[1:])}
 
 
 class RecorderLedger:
     """What the recorder must hold before it acknowledges step k: for every aircraft its ack of
     step k, k+1 state and cmd messages, the n(k) broadcasts that ack announces and the
-    diagnostics due by step k; and tick k itself."""
+    diagnostics due by step k; and tick k itself on /clock and /lockstep/tick."""
 
     def __init__(self, aircraft_ids: Iterable[str], diagnostics_every: int, final_step: int):
         self.ids = tuple(aircraft_ids)
@@ -78,7 +78,7 @@ class RecorderLedger:
         return k // self.diagnostics_every + 1 + (k == self.final_step and k % self.diagnostics_every != 0)
 
     def complete(self, k: int) -> bool:
-        if self.counts.get("/clock", 0) < k + 1:
+        if self.counts.get("/clock", 0) < k + 1 or self.counts.get("/lockstep/tick", 0) < k + 1:
             return False
         for a in self.ids:
             announced = self.acks[a].get(k)

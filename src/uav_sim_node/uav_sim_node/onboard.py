@@ -35,10 +35,13 @@ class OnboardStack:
                (self.topic("cmd"), wire.command_message(t, agent.command))]
         if report is not None:
             out.append((self.topic("broadcast"), wire.broadcast_message(report)))
-        if k % self.diagnostics_every == 0 or k == self.final_step:
+        if self.diagnostics_due(k):
             out.append((self.topic("diagnostics"), wire.diagnostics_message(t, self.diagnostics(k, timing))))
         out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events)))
         return out
+
+    def diagnostics_due(self, k: int) -> bool:
+        return k % self.diagnostics_every == 0 or k == self.final_step
 
     def diagnostics(self, k: int, timing: Optional[dict]) -> dict[str, dict[str, object]]:
         c = self.agent.gate.counters

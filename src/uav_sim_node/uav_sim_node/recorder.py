@@ -76,7 +76,7 @@ class Recorder:
         self.done = False
         self.subscriptions = []
         for topic, type_name in self.topics.items():
-            if topic == "/swarm/markers" or (mode == "realtime" and (topic == "/clock" or topic.endswith("/ack"))):
+            if topic == "/swarm/markers" or (mode == "realtime" and (topic in ("/clock", "/lockstep/tick") or topic.endswith("/ack"))):
                 continue
             msg_type = wire.message_class(type_name)
             self.subscriptions.append(node.create_subscription(
@@ -89,11 +89,13 @@ class Recorder:
             return time.time_ns()
         if type_name in STAMPED_TYPES:
             return cdr_stamp_ns(data)
-        step, sent = wire.deserialize_message(data, wire.UInt64MultiArray).data
-        if step == READY_STEP:
+        fields = wire.deserialize_message(data, wire.UInt64MultiArray).data
+        step = int(fields[0])
+        if step == READY_STEP or step > self.scenario.final_step:
             return None
-        self.ledger.on_ack(topic.split("/")[1], int(step), int(sent))
-        return wire.nanoseconds_of(wire.stamp_of(int(step) * self.scenario.step_s))
+        if topic != "/lockstep/tick":
+            self.ledger.on_ack(topic.split("/")[1], step, int(fields[1]))
+        return wire.nanoseconds_of(wire.stamp_of(step * self.scenario.step_s))
 
     def on_message(self, topic: str, type_name: str, data: bytes) -> None:
         log_ns = self.log_time_ns(topic, type_name, data)
@@ -155,6 +157,7 @@ class Recorder:
         wall = (self.wall_last - self.wall_first) if self.wall_first is not None else 0.0
         sim = self.scenario.duration_s
         self.writer.add_facts("uavswarm.result", {"wall_time_s": repr(wall), "interrupted": str(interrupted).lower(),
+                                                   "recorder_cpu_s": repr(time.process_time()),
                                                    "real_time_factor": repr(sim / wall) if wall > 0 else "nan"})
         self.progress.close()
         return self.writer.close()

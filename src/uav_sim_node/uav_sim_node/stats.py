@@ -126,9 +126,15 @@ def run_stats(run) -> dict:
             "states": counts.get(f"/{a}/state", 0),
             "rejected": sum(int(comm.get(k, 0)) for k in ("rejected_unknown_sender", "rejected_invalid", "rejected_stale")),
             "deadline_misses": int(timing["deadline_misses"]) if "deadline_misses" in timing else None,
-            "max_lateness_s": float(timing["max_lateness_s"]) if "max_lateness_s" in timing else None,
+            **{key: float(timing[key]) if key in timing else None for key in ("lateness_p50_s", "lateness_p99_s", "max_lateness_s", "cpu_s")},
             **tracking.get(a, {}),
         }
+    for a in ids:
+        received = diagnostics.get(f"{a}/event_comm", {}).get("received")
+        expected = sum(aircraft[s]["broadcasts_sent"] or 0 for s, _ in scenario.communication.in_edges[a])
+        aircraft[a]["neighbour_broadcasts_received"] = None if received is None else int(received)
+        aircraft[a]["neighbour_broadcasts_expected"] = expected
+        aircraft[a]["delivery_ratio"] = None if received is None or expected == 0 else int(received) / expected
     infrastructure = {t: n for t, n in counts.items() if t == "/clock" or t.endswith("/ack")}
     return {
         "run": str(mcap_path_of(run)),
@@ -142,11 +148,19 @@ def run_stats(run) -> dict:
         "interrupted": result.get("interrupted") == "true",
         "safety_distance_m": scenario.safety_distance_m,
         "broadcasts_total": sum(a["broadcasts"] for a in aircraft.values()),
+        "delivery_ratio": _delivery(aircraft),
         "infrastructure_messages": sum(infrastructure.values()),
         **separation(tracks, scenario.safety_distance_m),
         "aircraft": aircraft,
         "topics": dict(sorted(counts.items())),
     }
+
+
+def _delivery(aircraft: dict) -> float | None:
+    """Neighbour broadcasts received over those sent to them, swarm-wide (from the nodes' counters)."""
+    counted = [v for v in aircraft.values() if v["neighbour_broadcasts_received"] is not None]
+    expected = sum(v["neighbour_broadcasts_expected"] for v in counted)
+    return sum(v["neighbour_broadcasts_received"] for v in counted) / expected if expected else None
 
 
 def _fmt(value, spec: str) -> str:
@@ -161,7 +175,8 @@ def format_stats(s: dict) -> str:
         + ("   (interrupted)" if s["interrupted"] else ""),
         f"separation    min {s['min_separation_m']:.2f} m ({s['min_separation_pair']} at t = {_fmt(s['min_separation_t_s'], '.2f')} s); "
         f"safety distance {s['safety_distance_m']:g} m; collisions {s['collisions']}",
-        f"messages      broadcasts {s['broadcasts_total']}, infrastructure (ticks, acks) {s['infrastructure_messages']}",
+        f"messages      broadcasts {s['broadcasts_total']}, infrastructure (ticks, acks) {s['infrastructure_messages']}, "
+        f"neighbour delivery {_fmt(s['delivery_ratio'] and 100 * s['delivery_ratio'], '.2f')} %",
         "",
         f"{'aircraft':<9}{'bcasts':>8}{'sent':>8}{'lost':>6}{'rate Hz':>9}{'iet min s':>11}{'iet med s':>11}{'track rms m':>13}{'final m':>9}{'misses':>8}",
     ]
