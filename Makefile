@@ -1,7 +1,7 @@
 # uavswarm: two user commands, each doing its own set-up on a fresh machine (Python 3.11).
 #   make demo   the default scenario, 4 aircraft processes in lockstep over DDS, recorded to MCAP
 #   make test   the whole test suite
-.PHONY: demo test bench
+.PHONY: demo test
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
@@ -21,6 +21,3 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
-
-bench: $(STAMP)
-	$(PY) bench/lockstep.py

@@ -84,6 +84,7 @@ class PointMassPlant:
     γ is the flight-path angle, φ the bank angle. The disturbance is the acceleration d_i of
     eq. (3) (v' = B u − E + d), projected onto the wind axes so that (1) and (3) stay one model.
     Drag D = ½ ρ V² S C_D enters only through the thrust limit, since the input is T − D.
+    Bank is an input, not a state, so `kinematics` reports roll 0.
     """
 
     mass_kg: float
@@ -101,7 +102,8 @@ class PointMassPlant:
         return 0.5 * self.air_density_kgpm3 * airspeed_mps**2 * self.drag_area_m2
 
     def input_matrix(self, flight_path_rad: float, yaw_rad: float) -> np.ndarray:
-        """B_i of eq. (3) without the 1/m factor: columns are the wind axes (along, up, right-turn)."""
+        """B_i of eq. (3) without the 1/m factor: columns are the wind axes (along the velocity,
+        lift-up, and left: positive L sin φ turns counter-clockwise, increasing the ENU yaw ψ)."""
         cg, sg = math.cos(flight_path_rad), math.sin(flight_path_rad)
         cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
         return np.array([
@@ -148,7 +150,10 @@ class PointMassPlant:
         u[0] = min(max(u[0], -drag), self.limits.max_thrust_n - drag)
         if airspeed < self.limits.min_airspeed_mps:
             u[0] = self.limits.max_thrust_n - drag
-        lift, bank = math.hypot(u[1], u[2]), math.atan2(u[2], u[1])
+        # Lift cannot pull downwards: a push-over below 0 g gets zero vertical lift rather than
+        # an inverted lift vector (whose bank, clamped, would become an unwanted hard turn).
+        vertical = max(u[1], 0.0)
+        lift, bank = math.hypot(vertical, u[2]), math.atan2(u[2], vertical)
         lift = min(lift, self.limits.max_load_factor * m * g)
         bank = min(max(bank, -self.limits.max_bank_rad), self.limits.max_bank_rad)
         u[1], u[2] = lift * math.cos(bank), lift * math.sin(bank)

@@ -308,7 +308,8 @@ def _in_edges(graph: dict, ids: tuple[str, ...]) -> dict:
         _no_unknown_keys(graph, {"type", "in_neighbours"}, path)
         hops = _number(graph, "in_neighbours", path, integer=True, minimum=1)
         hops = min(hops, n - 1)
-        return {r: tuple((ids[(i - h) % n], 1.0) for h in range(1, hops + 1)) for i, r in enumerate(ids)}
+        senders = {r: {ids[(i - h) % n] for h in range(1, hops + 1)} for i, r in enumerate(ids)}
+        return {r: tuple((s, 1.0) for s in ids if s in senders[r]) for r in ids}
     if kind == "complete":
         _no_unknown_keys(graph, {"type"}, path)
         return {r: tuple((s, 1.0) for s in ids if s != r) for r in ids}

@@ -1,0 +1,424 @@
+"""Scenario loading (uav_sim_node.scenario, ros_ws/config/default.yaml) and the lockstep bookkeeping
+(uav_sim_node.lockstep)."""
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uav_sim_node.frames import velocity_from_course
+from uav_sim_node.lockstep import LockstepInbox, RecorderLedger, parse_tick, tick_data
+from uav_sim_node.scenario import ScenarioError, load, resolve
+
+REPO = Path(__file__).resolve().parents[3]
+DEFAULT = REPO / "ros_ws" / "config" / "default.yaml"
+DEFAULT_TEXT = DEFAULT.read_text()
+DEFAULT_RAW = yaml.safe_load(DEFAULT_TEXT)
+
+
+def resolve_raw(raw, **overrides):
+    return resolve(yaml.safe_dump(raw, sort_keys=False), **overrides)
+
+
+def modified(edit):
+    raw = copy.deepcopy(DEFAULT_RAW)
+    edit(raw)
+    return raw
+
+
+# ============================================================================ the default file
+
+def test_default_file_resolves_to_four_aircraft():
+    sc = load(DEFAULT)
+    assert sc.name == "default"
+    assert sc.source == DEFAULT_TEXT
+    assert sc.ids == ("uav1", "uav2", "uav3", "uav4")
+    assert [a.index for a in sc.aircraft] == [1, 2, 3, 4]
+    assert [a.model.name for a in sc.aircraft] == ["point_mass", "point_mass", "autopilot", "autopilot"]
+    assert [a.model.kind for a in sc.aircraft] == ["point_mass", "point_mass", "kinematic", "kinematic"]
+    assert [a.mass_kg for a in sc.aircraft] == [200.0, 203.0, 200.0, 200.0]
+    assert (sc.duration_s, sc.step_s, sc.final_step, sc.seed, sc.safety_distance_m) == (60.0, 0.02, 3000, 1, 10.0)
+    assert sc.orbit.center_m == (0.0, 0.0, 150.0)
+    assert (sc.orbit.radius_m, sc.orbit.airspeed_mps, sc.orbit.direction) == (500.0, 40.0, 1)
+    pm = sc.aircraft[0].model.params
+    assert pm == {"mass_kg": 200.0, "drag_area_m2": 0.5, "max_thrust_n": 3000.0, "max_load_factor": 3.0,
+                  "max_bank_deg": 60.0, "min_airspeed_mps": 25.0}
+    ap = sc.aircraft[2].model.params
+    assert ap["tau_course_s"] == 1.5 and ap["max_turn_rate_degps"] == 20.0 and ap["max_airspeed_mps"] == 55.0
+    assert sc.guidance == {"type": "reference_tracking", "position_gain_per_s": 0.25, "velocity_gain_per_s": 1.0,
+                           "consensus_gain_per_s": 0.1, "max_correction_mps": 12.0}
+    c = sc.communication
+    assert (c.policy, c.period_s, c.estimator) == ("periodic", 0.02, "zero_order_hold")  # period defaults to step_s
+    assert sc.disturbance.kind == "none" and sc.disturbance.amplitude_mps2 == (0.0, 0.0, 0.0)
+
+
+def check_generate_rule(sc, n):
+    """Slot k−1 at phase 2π(k−1)/N; the start 8° behind it, at R + 40 m, 10 m above, tangential at V."""
+    o = sc.orbit
+    for a in sc.aircraft:
+        assert a.phase_rad == pytest.approx(o.direction * 2 * math.pi * (a.index - 1) / n)
+        init = a.initial
+        rel = np.asarray(init.position_m) - np.asarray(o.center_m)
+        assert math.hypot(rel[0], rel[1]) == pytest.approx(o.radius_m + 40.0)
+        assert rel[2] == pytest.approx(10.0)
+        theta = math.atan2(rel[1], rel[0])
+        behind = a.phase_rad - o.direction * math.radians(8.0)
+        assert math.remainder(theta - behind, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+        assert init.airspeed_mps == o.airspeed_mps and init.flight_path_rad == 0.0
+        v = velocity_from_course(init.airspeed_mps, init.course_rad)
+        assert np.dot(v[:2], rel[:2]) == pytest.approx(0.0, abs=1e-9)             # tangential
+        assert np.sign(rel[0] * v[1] - rel[1] * v[0]) == o.direction             # flying the orbit's way round
+        assert -math.pi <= init.course_rad <= math.pi
+
+
+def test_default_file_places_listed_aircraft_by_the_generate_rule():
+    sc = load(DEFAULT)
+    check_generate_rule(sc, 4)
+    np.testing.assert_allclose(sc.aircraft[0].initial.position_m,
+                               [540 * math.cos(math.radians(-8)), 540 * math.sin(math.radians(-8)), 160.0])
+
+
+def test_aircraft_override_generates_the_missing_aircraft():
+    sc = load(DEFAULT, aircraft=8)
+    assert sc.ids == tuple(f"uav{k}" for k in range(1, 9))
+    assert [a.model.name for a in sc.aircraft] == ["point_mass", "point_mass", "autopilot", "autopilot"] + ["point_mass"] * 4
+    assert [a.mass_kg for a in sc.aircraft] == [200.0, 203.0, 200.0, 200.0] + [200.0] * 4
+    check_generate_rule(sc, 8)
+    assert sc.aircraft[4].phase_rad == pytest.approx(math.pi)
+
+
+def test_clockwise_orbit_mirrors_the_slots_and_the_start():
+    sc = resolve_raw(modified(lambda r: r["formation"].__setitem__("direction", "clockwise")), aircraft=6)
+    assert sc.orbit.direction == -1
+    check_generate_rule(sc, 6)
+
+
+def test_aircraft_override_smaller_than_the_list_and_duration_override():
+    sc = load(DEFAULT, aircraft=2, duration_s=1.0)
+    assert sc.ids == ("uav1", "uav2")
+    assert sc.duration_s == 1.0 and sc.final_step == 50
+    assert sc.communication.in_edges == {"uav1": (("uav2", 1.0),), "uav2": (("uav1", 1.0),)}  # ring clipped to N − 1 hops
+
+
+@pytest.mark.parametrize("n", [4, 5, 8])
+def test_ring_graph_with_two_in_neighbours(n):
+    sc = load(DEFAULT, aircraft=n)
+    ids = sc.ids
+    for i, r in enumerate(ids):
+        edges = sc.communication.in_edges[r]
+        assert {s for s, _ in edges} == {ids[(i - 1) % n], ids[(i - 2) % n]}
+        assert len(edges) == 2 and all(w == 1.0 for _, w in edges)
+    assert {s for s, _ in sc.communication.in_edges["uav1"]} == {f"uav{n}", f"uav{n - 1}"}
+
+
+def test_ring_in_edges_are_in_roster_order_as_documented():
+    sc = load(DEFAULT)
+    for r, edges in sc.communication.in_edges.items():
+        senders = [s for s, _ in edges]
+        assert senders == [s for s in sc.ids if s in senders]
+
+
+@pytest.mark.parametrize("n, graph", [(4, {"type": "ring", "in_neighbours": 2}), (7, {"type": "ring", "in_neighbours": 3}),
+                                      (5, {"type": "complete"}),
+                                      (4, {"type": "explicit", "edges": [{"from": "uav1", "to": "uav2", "weight": 2.5},
+                                                                          {"from": "uav3", "to": "uav2"},
+                                                                          {"from": "uav2", "to": "uav4"}]})])
+def test_out_neighbours_consistent_with_in_edges(n, graph):
+    sc = resolve_raw(modified(lambda r: r["communication"].__setitem__("graph", graph)), aircraft=n)
+    for s in sc.ids:
+        outs = sc.out_neighbours(s)
+        assert outs == tuple(r for r in sc.ids if s in {x for x, _ in sc.communication.in_edges[r]})
+        assert s not in outs
+    edges = {(s, r) for r in sc.ids for s, _ in sc.communication.in_edges[r]}
+    assert sum(len(sc.out_neighbours(s)) for s in sc.ids) == len(edges)
+
+
+def test_default_ring_out_neighbours():
+    sc = load(DEFAULT)
+    assert sc.out_neighbours("uav1") == ("uav2", "uav3")
+    assert sc.out_neighbours("uav4") == ("uav1", "uav2")
+
+
+def test_complete_and_explicit_graphs():
+    complete = resolve_raw(modified(lambda r: r["communication"].__setitem__("graph", {"type": "complete"})))
+    assert complete.communication.in_edges["uav3"] == (("uav1", 1.0), ("uav2", 1.0), ("uav4", 1.0))
+    explicit = resolve_raw(modified(lambda r: r["communication"].__setitem__("graph", {"type": "explicit", "edges": [
+        {"from": "uav4", "to": "uav1", "weight": 0.5}, {"from": "uav2", "to": "uav1"}]})))
+    assert explicit.communication.in_edges == {"uav1": (("uav2", 1.0), ("uav4", 0.5)), "uav2": (), "uav3": (), "uav4": ()}
+
+
+def test_sinusoidal_disturbance_and_explicit_initial_state():
+    def edit(r):
+        r["disturbance"] = {"type": "sinusoidal", "amplitude_mps2": [3, 4, 5], "frequency_radps": [0.3, 0.4, 0.5],
+                            "axis_phase_rad": [0.0, 1.5707963267948966, 0.0], "phase_per_index_rad": 0.5235987755982988}
+        r["aircraft"][1]["initial"] = {"position_m": [1, 2, 3], "airspeed_mps": 35, "course_deg": 90}
+    sc = resolve_raw(modified(edit))
+    d = sc.disturbance
+    assert d.kind == "sinusoidal" and d.amplitude_mps2 == (3.0, 4.0, 5.0) and d.phase_per_index_rad == pytest.approx(math.pi / 6)
+    init = sc.aircraft[1].initial
+    assert init.position_m == (1.0, 2.0, 3.0) and init.airspeed_mps == 35.0
+    assert init.course_rad == pytest.approx(math.pi / 2) and init.flight_path_rad == 0.0
+
+
+def test_spec_of_unknown_id_raises():
+    with pytest.raises(ScenarioError, match="expected"):
+        load(DEFAULT).spec("uav9")
+
+
+def _set(path, value):
+    """An edit setting raw[path...] = value (path of keys / list indices)."""
+    def edit(raw):
+        node = raw
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return edit
+
+
+def _delete(path):
+    def edit(raw):
+        node = raw
+        for key in path[:-1]:
+            node = node[key]
+        del node[path[-1]]
+    return edit
+
+
+INVALID = [
+    ("negative mass", _set(["aircraft", 1, "mass_kg"], -5.0), "aircraft[1].mass_kg"),
+    ("missing step_s", _delete(["step_s"]), "step_s"),
+    ("unknown top-level key", _set(["colour"], "red"), "colour"),
+    ("bad model kind", _set(["models", "point_mass", "kind"], "rotorcraft"), "models.point_mass.kind"),
+    ("duplicate id", _set(["aircraft", 1, "id"], "uav1"), "aircraft[1].id"),
+    ("id gap", _set(["aircraft", 3, "id"], "uav5"), "aircraft"),
+    ("malformed id", _set(["aircraft", 0, "id"], "uav0"), "aircraft[0].id"),
+    ("string for a number", _set(["formation", "radius_m"], "five hundred"), "formation.radius_m"),
+    ("NaN", _set(["formation", "airspeed_mps"], float("nan")), "formation.airspeed_mps"),
+    ("infinity", _set(["safety_distance_m"], float("inf")), "safety_distance_m"),
+    ("bool for a number", _set(["step_s"], True), "step_s"),
+    ("bad graph type", _set(["communication", "graph", "type"], "star"), "communication.graph.type"),
+    ("edge to unknown aircraft", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav1", "to": "uav9"}]}),
+     "communication.graph.edges[0].to"),
+    ("edge from unknown aircraft", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav0", "to": "uav1"}]}),
+     "communication.graph.edges[0].from"),
+    ("self-loop", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav2", "to": "uav2"}]}),
+     "communication.graph.edges[0].to"),
+    ("non-positive edge weight", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav1", "to": "uav2", "weight": 0}]}),
+     "communication.graph.edges[0].weight"),
+    ("ring of zero neighbours", _set(["communication", "graph", "in_neighbours"], 0), "communication.graph.in_neighbours"),
+    ("ring of 1.5 neighbours", _set(["communication", "graph", "in_neighbours"], 1.5), "communication.graph.in_neighbours"),
+    ("duration not a multiple of step_s", _set(["duration_s"], 60.01), "duration_s"),
+    ("bad disturbance vector", _set(["disturbance"], {"type": "sinusoidal", "amplitude_mps2": [3, 4], "frequency_radps": [0.3, 0.4, 0.5]}),
+     "disturbance.amplitude_mps2"),
+    ("non-finite disturbance vector", _set(["disturbance"], {"type": "sinusoidal", "amplitude_mps2": [3, 4, 5],
+                                                             "frequency_radps": [0.3, float("nan"), 0.5]}), "disturbance.frequency_radps"),
+    ("unknown model key", _set(["models", "autopilot", "max_bank_deg"], 30.0), "models.autopilot.max_bank_deg"),
+    ("max airspeed below min", _set(["models", "autopilot", "max_airspeed_mps"], 20.0), "models.autopilot.max_airspeed_mps"),
+    ("missing model parameter", _delete(["models", "point_mass", "max_thrust_n"]), "models.point_mass.max_thrust_n"),
+    ("unknown aircraft model", _set(["aircraft", 2, "model"], "glider"), "aircraft[2].model"),
+    ("unknown generate model", _set(["generate", "model"], "glider"), "generate.model"),
+    ("incomplete initial state", _set(["aircraft", 0, "initial"], {"position_m": [0, 0, 150], "airspeed_mps": 40}),
+     "aircraft[0].initial.course_deg"),
+    ("bad estimator", _set(["communication", "estimate"], "kalman"), "communication.estimate"),
+    ("negative period", _set(["communication", "trigger", "period_s"], -0.1), "communication.trigger.period_s"),
+    ("unknown trigger policy", _set(["communication", "trigger", "policy"], "dynamic_etm"), "communication.trigger.policy"),
+    ("bad orbit direction", _set(["formation", "direction"], "sideways"), "formation.direction"),
+    ("negative gain", _set(["guidance", "position_gain_per_s"], -1.0), "guidance.position_gain_per_s"),
+    ("empty name", _set(["name"], ""), "name"),
+    ("aircraft not a list", _set(["aircraft"], {"id": "uav1"}), "aircraft"),
+    ("centre not a vector", _set(["formation", "center_m"], [0, 0]), "formation.center_m"),
+]
+
+
+@pytest.mark.parametrize("edit, key", [(e, k) for _, e, k in INVALID], ids=[n for n, _, _ in INVALID])
+def test_invalid_variant_raises_scenario_error_naming_the_key(edit, key):
+    with pytest.raises(ScenarioError) as err:
+        resolve_raw(modified(edit))
+    message = str(err.value)
+    assert err.value.key == key
+    assert message.startswith(f"{key} = ")
+    assert "expected" in message
+
+
+def test_every_invalid_variant_is_valid_without_its_edit():
+    """The table is meaningful: the unedited default file resolves."""
+    assert resolve_raw(copy.deepcopy(DEFAULT_RAW)).ids == ("uav1", "uav2", "uav3", "uav4")
+
+
+@pytest.mark.parametrize("overrides, key", [({"aircraft": 0}, "--aircraft"), ({"aircraft": 2.0}, "--aircraft"),
+                                            ({"aircraft": True}, "--aircraft"), ({"duration_s": -1.0}, "--duration"),
+                                            ({"duration_s": 1.001}, "duration_s")])
+def test_invalid_overrides(overrides, key):
+    with pytest.raises(ScenarioError, match="expected") as err:
+        load(DEFAULT, **overrides)
+    assert err.value.key == key
+
+
+@pytest.mark.parametrize("text", ["[1, 2, 3]", "name: x\n  bad: indent: here\n", ""])
+def test_unparsable_or_non_mapping_file(text):
+    with pytest.raises(ScenarioError, match="expected"):
+        resolve(text)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ScenarioError, match="expected a readable file"):
+        load(tmp_path / "nope.yaml")
+
+
+# ============================================================================ LockstepInbox
+
+def test_tick_data_round_trip():
+    roster = ("uav1", "uav2", "uav3")
+    data = tick_data(7, roster, {"uav3": 4, "uav1": 2})
+    assert data == [7, 2, 0, 4]  # roster order, missing counts are 0
+    assert parse_tick(data, roster) == (7, {"uav1": 2, "uav2": 0, "uav3": 4})
+    with pytest.raises(ValueError):
+        parse_tick([7, 2, 0], roster)
+
+
+def test_inbox_releases_exactly_the_announced_broadcasts_in_roster_order():
+    inbox = LockstepInbox(["uav3", "uav1"])  # roster order of this aircraft's in-neighbours
+    assert inbox.ready({"uav3": 0, "uav1": 0})  # tick 0: nothing needed
+    inbox.on_broadcast("uav1", "uav1#1")      # step 0 broadcasts, arriving before tick 0 is handled
+    assert inbox.release({"uav3": 0, "uav1": 0}) == []
+    # tick 1 announces n(0) = 1 each; uav3's broadcast of step 0 is not here yet
+    tick1 = {"uav3": 1, "uav1": 1}
+    assert not inbox.ready(tick1)
+    inbox.on_broadcast("uav1", "uav1#2")      # uav1's step-1 broadcast, early
+    inbox.on_broadcast("uav4", "stranger")    # not an in-neighbour: ignored
+    assert not inbox.ready(tick1)
+    inbox.on_broadcast("uav3", "uav3#1")
+    assert inbox.ready(tick1)
+    assert inbox.release(tick1) == [("uav3", "uav3#1"), ("uav1", "uav1#1")]  # roster order; uav1#2 stays
+    assert list(inbox.pending["uav1"]) == ["uav1#2"] and "uav4" not in inbox.pending
+    # tick 2: uav3 did not broadcast at step 1, uav1 did
+    tick2 = {"uav3": 1, "uav1": 2}
+    assert inbox.ready(tick2)
+    assert inbox.release(tick2) == [("uav1", "uav1#2")]
+    assert inbox.release(tick2) == []  # nothing twice
+
+
+@st.composite
+def lockstep_runs(draw):
+    """Per-neighbour broadcast schedules over K steps and an arrival order that keeps each sender's
+    broadcasts in order (one DDS writer) but interleaves senders arbitrarily."""
+    senders = draw(st.permutations(["uav2", "uav5", "uav3"]))
+    steps = draw(st.integers(1, 12))
+    schedule = {s: draw(st.lists(st.booleans(), min_size=steps, max_size=steps)) for s in senders}
+    messages = {s: [(s, k) for k in range(steps) if schedule[s][k]] for s in senders}
+    arrival, cursors = [], {s: 0 for s in senders}
+    total = sum(len(m) for m in messages.values())
+    for _ in range(total):
+        choices = [s for s in senders if cursors[s] < len(messages[s])]
+        s = draw(st.sampled_from(choices))
+        arrival.append(messages[s][cursors[s]])
+        cursors[s] += 1
+    return senders, steps, schedule, arrival
+
+
+@settings(max_examples=150, deadline=None)
+@given(run=lockstep_runs())
+def test_inbox_property_step_k_sees_exactly_the_broadcasts_of_steps_before_k(run):
+    senders, steps, schedule, arrival = run
+    inbox = LockstepInbox(senders)
+    delivered = {s: 0 for s in senders}
+    queue = list(arrival)
+    seen = []
+    for k in range(steps + 1):
+        announced = {s: sum(schedule[s][:k]) for s in senders}  # n_j(k−1), carried by tick k
+        while True:
+            expected_ready = all(delivered[s] >= announced[s] for s in senders)
+            assert inbox.ready(announced) == expected_ready
+            if expected_ready:
+                break
+            sender, step = queue.pop(0)
+            inbox.on_broadcast(sender, (sender, step))
+            delivered[sender] += 1
+        released = inbox.release(announced)
+        expected = [(s, (s, j)) for s in senders for j in range(k) if schedule[s][j] and (s, j) not in seen]
+        assert released == expected
+        seen += [m for _, m in released]
+        assert all(step < k for _, step in seen)
+        for s in senders:  # everything later stays buffered
+            assert len(inbox.pending[s]) == delivered[s] - announced[s]
+    assert sorted(seen) == sorted(arrival)
+
+
+# ============================================================================ RecorderLedger
+
+IDS = ("uav1", "uav2")
+
+
+def feed_step(ledger, k, broadcasts=None, skip=()):
+    """Everything the recorder receives for step k, except the topics in `skip`."""
+    broadcasts = broadcasts or {}
+    for topic in ("/clock", "/lockstep/tick"):
+        if topic not in skip:
+            ledger.on_message(topic)
+    for a in IDS:
+        for leaf in ("state", "cmd"):
+            if f"/{a}/{leaf}" not in skip:
+                ledger.on_message(f"/{a}/{leaf}")
+        if broadcasts.get(a, True) and f"/{a}/broadcast" not in skip:
+            ledger.on_message(f"/{a}/broadcast")
+        if (k % ledger.diagnostics_every == 0 or k == ledger.final_step) and f"/{a}/diagnostics" not in skip:
+            ledger.on_message(f"/{a}/diagnostics")
+
+
+def test_ledger_diagnostics_due():
+    ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=12)
+    assert [ledger.diagnostics_due(k) for k in (0, 4, 5, 9, 10, 11, 12)] == [1, 1, 2, 2, 3, 3, 4]
+    assert RecorderLedger(IDS, 5, 10).diagnostics_due(10) == 3  # final step on the grid: no extra
+
+
+def test_ledger_complete_when_everything_of_step_k_is_here():
+    ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=12)
+    sent = {a: 0 for a in IDS}
+    for k in range(13):
+        feed_step(ledger, k)
+        assert not ledger.complete(k)  # acks missing
+        for a in IDS:
+            sent[a] += 1
+            assert not ledger.complete(k)
+            ledger.on_ack(a, k, sent[a])
+        assert ledger.complete(k)
+        assert not ledger.complete(k + 1)
+        ledger.forget_before(k)
+    ledger.on_ack("uav9", 0, 1)  # not in the roster: ignored
+    assert "uav9" not in ledger.acks
+
+
+@pytest.mark.parametrize("missing", ["/clock", "/lockstep/tick", "/uav1/state", "/uav2/cmd", "/uav2/broadcast", "/uav1/diagnostics"])
+def test_ledger_incomplete_while_any_message_of_step_k_is_missing(missing):
+    ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=12)
+    for k in range(5):
+        feed_step(ledger, k)
+        for a in IDS:
+            ledger.on_ack(a, k, k + 1)
+    assert ledger.complete(4)
+    feed_step(ledger, 5, skip={missing})  # step 5: a diagnostics step
+    for a in IDS:
+        ledger.on_ack(a, 5, 6)
+    assert not ledger.complete(5)
+    ledger.on_message(missing)
+    assert ledger.complete(5)
+
+
+def test_ledger_broadcast_count_follows_the_ack_and_final_diagnostics():
+    ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=7)
+    for k in range(8):
+        feed_step(ledger, k, broadcasts={"uav1": k % 3 == 0, "uav2": True})
+    ledger.on_ack("uav1", 7, 3)  # uav1 broadcast at k = 0, 3, 6
+    ledger.on_ack("uav2", 7, 9)  # claims one more broadcast than the recorder has
+    assert not ledger.complete(7)
+    ledger.on_ack("uav2", 7, 8)
+    assert ledger.complete(7)
+    assert ledger.counts["/uav1/diagnostics"] == 3  # k = 0, 5 and the final step 7
+    ledger.forget_before(8)
+    assert not ledger.complete(7)  # the acks of step 7 are forgotten
