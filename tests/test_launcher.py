@@ -71,6 +71,6 @@ def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, pro
     assert 0.7 < stats["real_time_factor"] < 1.3
     for aircraft, s in stats["aircraft"].items():
         assert s["deadline_misses"] is not None and s["deadline_misses"] >= 0, aircraft
-        assert s["broadcasts_sent"] == 201, aircraft
+        assert s["broadcasts_sent"] == 200, aircraft
         assert s["broadcasts_lost"] is not None and s["broadcasts_lost"] >= 0, aircraft
     assert "misses" in result.stdout

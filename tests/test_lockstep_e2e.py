@@ -76,9 +76,11 @@ def by_topic(run: Path) -> dict[str, list[np.ndarray]]:
 def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run):
     distributed, local = by_topic(lockstep_run[0]), by_topic(inprocess_run)
     assert sorted(distributed) == sorted(local)
-    steps = load(DEFAULT_SCENARIO, duration_s=DURATION_S).final_step + 1
+    steps = load(DEFAULT_SCENARIO, duration_s=DURATION_S).final_step
+    for aircraft in ("uav1", "uav2", "uav3", "uav4"):
+        assert len(local[f"/{aircraft}/state"]) == steps + 1 and len(local[f"/{aircraft}/broadcast"]) == steps
     for topic in local:
-        assert len(distributed[topic]) == len(local[topic]) == steps, topic
+        assert len(distributed[topic]) == len(local[topic]), topic
         worst = max(float(np.max(np.abs(a - b))) for a, b in zip(distributed[topic], local[topic]))
         assert worst <= 1e-9, f"{topic}: lockstep and in-process differ by {worst}"
 
@@ -97,13 +99,14 @@ def test_neighbours_shape_the_trajectories(inprocess_run, tmp_path):
 def test_stats_report_one_broadcast_per_step(lockstep_run):
     run_dir, result = lockstep_run
     stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", run_dir, "--json"], check=True, capture_output=True, text=True).stdout)
-    steps = load(DEFAULT_SCENARIO, duration_s=DURATION_S).final_step + 1
+    steps = load(DEFAULT_SCENARIO, duration_s=DURATION_S).final_step
     assert stats["mode"] == "lockstep" and stats["steps"] == steps
     assert set(stats["aircraft"]) == {"uav1", "uav2", "uav3", "uav4"}
     for aircraft, s in stats["aircraft"].items():
         assert s["broadcasts"] == steps, aircraft
         assert s["broadcasts_sent"] == steps and s["broadcasts_lost"] == 0, aircraft
         assert s["inter_event_min_s"] == pytest.approx(0.02)
+        assert s["delivery_ratio"] == 1.0, aircraft
     assert stats["collisions"] == 0 and stats["min_separation_m"] > stats["safety_distance_m"]
     assert stats["real_time_factor"] > 0
     assert f"recording: {run_dir}" in result.stdout and "real-time factor" in result.stdout

@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     except TimeoutError as err:
         print(err, file=sys.stderr)
         return 1
-    steps = scenario.final_step + 1
+    steps = scenario.final_step
     print(f"clock: {steps} steps in {wall:.3f} s ({steps / wall:.1f} steps/s)", file=sys.stderr)
     return 0
 

@@ -57,7 +57,7 @@ def parse_tick(data, roster: tuple[str, ...]) -> tuple[int, dict[str, int]]:
 
 class RecorderLedger:
     """What the recorder must hold before it acknowledges step k: for every aircraft its ack of
-    step k, k+1 state and cmd messages, the n(k) broadcasts that ack announces and the
+    step k, k+1 states, min(k+1, K) commands (none at the final step K), the n(k) broadcasts that ack announces and the
     diagnostics due by step k; and tick k itself on /clock and /lockstep/tick."""
 
     def __init__(self, aircraft_ids: Iterable[str], diagnostics_every: int, final_step: int):
@@ -85,7 +85,8 @@ class RecorderLedger:
             if announced is None:
                 return False
             c = self.counts.get
-            if (c(f"/{a}/state", 0) < k + 1 or c(f"/{a}/cmd", 0) < k + 1 or c(f"/{a}/broadcast", 0) < announced
+            if (c(f"/{a}/state", 0) < k + 1 or c(f"/{a}/cmd", 0) < min(k + 1, self.final_step)
+                    or c(f"/{a}/broadcast", 0) < announced
                     or c(f"/{a}/diagnostics", 0) < self.diagnostics_due(k)):
                 return False
         return True

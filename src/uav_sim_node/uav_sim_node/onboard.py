@@ -25,16 +25,19 @@ class OnboardStack:
         return f"/{self.id}/{leaf}"
 
     def step(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, object]]:
-        """Advance to step k, decide, and return [(topic, message)] in publication order:
-        state, cmd, broadcast (when the trigger fires), diagnostics (when due), ack last."""
+        """Advance to step k and return [(topic, message)] in publication order: state; then,
+        except at the final step K (no interval follows it, so no command or broadcast is of
+        use), cmd and the broadcast when the trigger fires; diagnostics when due; ack last.
+        A run of K steps thus has K+1 states, K commands and at most K broadcasts."""
         agent = self.agent
         agent.advance(k)
-        report = agent.decide(k)
         t = agent.time_of(k)
-        out = [(self.topic("state"), wire.state_message(self.id, t, agent.kinematics())),
-               (self.topic("cmd"), wire.command_message(t, agent.command))]
-        if report is not None:
-            out.append((self.topic("broadcast"), wire.broadcast_message(report)))
+        out = [(self.topic("state"), wire.state_message(self.id, t, agent.kinematics()))]
+        if k < self.final_step:
+            report = agent.decide(k)
+            out.append((self.topic("cmd"), wire.command_message(t, agent.command)))
+            if report is not None:
+                out.append((self.topic("broadcast"), wire.broadcast_message(report)))
         if self.diagnostics_due(k):
             out.append((self.topic("diagnostics"), wire.diagnostics_message(t, self.diagnostics(k, timing))))
         out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events)))

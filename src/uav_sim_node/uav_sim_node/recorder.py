@@ -44,11 +44,12 @@ class Progress:
 
     def __init__(self, duration_s: float, enabled: bool):
         self.duration_s, self.enabled = duration_s, enabled
-        self.start = time.monotonic()
+        self.start: float | None = None  # the first step, not the process start: discovery is not simulation
         self.last = 0.0
 
     def update(self, sim_s: float) -> None:
         now = time.monotonic()
+        self.start = now if self.start is None else self.start
         if self.enabled and now - self.last >= 0.5:
             self.last = now
             rtf = sim_s / max(now - self.start, 1e-9)

@@ -141,7 +141,7 @@ def run_stats(run) -> dict:
         "scenario": run_facts.get("scenario"),
         "mode": run_facts.get("mode"),
         "aircraft_count": len(ids),
-        "steps": scenario.final_step + 1,
+        "steps": scenario.final_step,
         "duration_s": duration,
         "wall_time_s": float(result["wall_time_s"]) if "wall_time_s" in result else None,
         "real_time_factor": float(result["real_time_factor"]) if "real_time_factor" in result else None,

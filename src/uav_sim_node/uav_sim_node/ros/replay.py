@@ -29,7 +29,9 @@ At the end it waits (bounded) until reliable readers acknowledged everything, th
 summary line on stderr: messages sent, wall duration, mean and max lateness (how long after its
 deadline a message was handed to DDS). Exit status: 0 done, 1 subscribers not found in time, 2 bad
 input (missing or unreadable recording, unknown topic, rate ≤ 0, bad start/stop), 130 on
-SIGINT/SIGTERM (summary still printed).
+SIGINT/SIGTERM (summary still printed). rclpy installs its SIGINT/SIGTERM handlers only for the
+default context, and `ros_session` makes its own: the replayer installs them itself for the session
+(and removes them after), else SIGTERM would kill it outright and SIGINT be lost inside spin_once.
 """
 from __future__ import annotations
 
@@ -207,7 +209,6 @@ class Replayer:
         self.wall_first = t0
         for topic, log_ns, data in _chain(head, stream):
             deadline = t0 + (log_ns - origin_ns) * 1e-9 / self.rate
-            if log_ns != origin_ns: t0 += 0.0003
             wait_until(self.executor, deadline)
             self._check_context()
             now = time.monotonic()
