@@ -101,17 +101,23 @@ for id in "${ids[@]}"; do
 done
 echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
 
-# Wait for every process to end by itself, or for Ctrl-C / the timeout.
-timed_out=0
+# Wait for every process to end by itself. Once one has ended, the others get $settle s to follow
+# (they do at once when the run is complete); a run with a dead recorder, clock or aircraft would
+# otherwise wait forever. Ctrl-C and the timeout end the wait too.
+timed_out=0 first_exit="" settle=10
 while [ $interrupted -eq 0 ]; do
   alive=0
-  for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+  for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=$((alive + 1)); done
   [ $alive -eq 0 ] && break
-  if [ $(( $(date +%s) - started_at )) -ge "$timeout" ]; then timed_out=1; break; fi
+  now=$(date +%s)
+  [ $alive -lt ${#pids[@]} ] && [ -z "$first_exit" ] && first_exit=$now
+  [ -n "$first_exit" ] && [ $((now - first_exit)) -ge $settle ] && break
+  if [ $((now - started_at)) -ge "$timeout" ]; then timed_out=1; break; fi
   sleep 0.2
 done
 
-failed=0
+failed=0 left_running=0
+for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left_running=$((left_running + 1)); done
 for pid in "${aircraft_pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
     wait "$pid"; rc=$?
@@ -121,15 +127,21 @@ done
 stop_all
 [ $interrupted -eq 1 ] && echo "swarm.sh: interrupted, all processes stopped" >&2
 [ $timed_out -eq 1 ] && echo "swarm.sh: timed out after $timeout s, all processes stopped" >&2
+[ $interrupted -eq 0 ] && [ $timed_out -eq 0 ] && [ $left_running -gt 0 ] && \
+  echo "swarm.sh: the run ended early ($left_running process(es) still running were stopped; see $run_dir/logs/)" >&2
 
+if compgen -G "$run_dir/*.mcap" >/dev/null && [ ! -e "$run_dir/metadata.yaml" ]; then
+  echo "swarm.sh: the recorder did not close its file; recovering what it wrote" >&2
+  "$PY" -m uav_sim_node.cli recover "$run_dir" >/dev/null
+fi
 echo "recording: $run_dir"
 if ! "$PY" -m uav_sim_node.cli stats "$run_dir"; then
   echo "swarm.sh: the recording could not be summarised (see $run_dir/logs/)" >&2
   exit 1
 fi
-if [ $failed -gt 0 ] || [ $timed_out -eq 1 ]; then
-  echo "swarm.sh: $failed aircraft process(es) failed (see $run_dir/logs/)" >&2
+[ $interrupted -eq 1 ] && exit 130
+if [ $failed -gt 0 ] || [ $timed_out -eq 1 ] || [ $left_running -gt 0 ]; then
+  [ $failed -gt 0 ] && echo "swarm.sh: $failed aircraft process(es) failed (see $run_dir/logs/)" >&2
   exit 1
 fi
-[ $interrupted -eq 1 ] && exit 130
 exit 0

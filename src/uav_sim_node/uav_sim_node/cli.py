@@ -3,7 +3,8 @@
     uavswarm validate FILE [--aircraft N] [--duration S]     exit 0 valid, 2 invalid (message names the key)
     uavswarm sim --scenario FILE [--aircraft N] [--duration S] [--out DIR]   in-process runner
     uavswarm stats RUN [--json]                              numbers out of a recording
-    uavswarm replay RUN [--rate R] [--topics T ...] [--start S] [--stop S]
+    uavswarm replay RUN [--rate R] [--topics T ...] [--start S] [--stop S] [--wait-for-subscribers N]
+    uavswarm recover RUN                                     complete a recording whose recorder was killed
     uavswarm topics                                          the topic table
     uavswarm roster FILE [--aircraft N]                      aircraft ids, one per line
 """
@@ -70,6 +71,13 @@ def cmd_replay(args) -> int:
     return replay_main(args)
 
 
+def cmd_recover(args) -> int:
+    from .recording import recover
+
+    print(f"recovered: {recover(args.run)}")
+    return 0
+
+
 def cmd_topics(_args) -> int:
     from .topics import markdown_table
 
@@ -105,6 +113,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="before the first message wait (up to 30 s) until every topic has N matched subscribers; "
                         "0 (default): only a 1 s discovery pause")
     p.set_defaults(func=cmd_replay)
+    p = sub.add_parser("recover", help="complete a recording whose recorder was killed before closing it")
+    p.add_argument("run", help="run directory or .mcap file")
+    p.set_defaults(func=cmd_recover)
     p = sub.add_parser("topics", help="print the topic table")
     p.set_defaults(func=cmd_topics)
     return parser

@@ -14,9 +14,11 @@ import random
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 FIRST_ID, COUNT = 20, 200
+ORPHAN_AGE_S = 60.0
 
 
 def _claim_dir(domain_id: int) -> Path:
@@ -33,6 +35,18 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _held(path: Path) -> bool:
+    """A claim is held while its owner lives; one without an owner file is being made, unless
+    it is older than ORPHAN_AGE_S (its maker died between mkdir and writing the owner)."""
+    try:
+        return _alive(int((path / "owner").read_text()))
+    except (OSError, ValueError):
+        try:
+            return time.time() - path.stat().st_mtime < ORPHAN_AGE_S
+        except OSError:
+            return True
+
+
 def claim(owner_pid: int) -> int:
     start = random.randrange(COUNT)
     for offset in range(COUNT):
@@ -41,11 +55,7 @@ def claim(owner_pid: int) -> int:
         try:
             path.mkdir()
         except FileExistsError:
-            try:
-                holder = int((path / "owner").read_text())
-            except (OSError, ValueError):
-                continue  # being created right now, or unreadable: leave it
-            if _alive(holder):
+            if _held(path):
                 continue
             shutil.rmtree(path, ignore_errors=True)
             try:

@@ -136,26 +136,79 @@ class RunWriter:
         return self.run_dir
 
     def _write_bag_metadata(self) -> None:
-        start = self.first_ns or 0
-        duration = self.last_ns - start if self.first_ns is not None else 0
-        total = sum(self.counts.values())
-        info = {
-            "version": 9, "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration}, "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": total,
-            "topics_with_message_count": [
-                {"topic_metadata": {"name": t, "type": self.types[t], "serialization_format": "cdr",
-                                    "offered_qos_profiles": QOS_PROFILE_YAML, "type_description_hash": ""},
-                 "message_count": self.counts[t]} for t in self.types],
-            "compression_format": "", "compression_mode": "",
-            "relative_file_paths": [self.mcap_path.name],
-            "files": [{"path": self.mcap_path.name, "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": duration}, "message_count": total}],
-            "custom_data": {}, "ros_distro": ROS_DISTRO,
-        }
-        tmp = self.run_dir / "metadata.yaml.tmp"
-        tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
-        tmp.replace(self.run_dir / "metadata.yaml")
+        write_bag_metadata(self.run_dir, self.mcap_path.name, self.types, self.counts, self.first_ns, self.last_ns)
+
+
+def write_bag_metadata(run_dir: Path, mcap_name: str, types: dict[str, str], counts: Counter, first_ns: int | None, last_ns: int) -> None:
+    """rosbag2's `metadata.yaml` (version 9, as Jazzy writes it), written atomically."""
+    start = first_ns or 0
+    duration = last_ns - start if first_ns is not None else 0
+    total = sum(counts.values())
+    info = {
+        "version": 9, "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration}, "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": total,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": t, "type": types[t], "serialization_format": "cdr",
+                                "offered_qos_profiles": QOS_PROFILE_YAML, "type_description_hash": ""},
+             "message_count": counts[t]} for t in types],
+        "compression_format": "", "compression_mode": "",
+        "relative_file_paths": [mcap_name],
+        "files": [{"path": mcap_name, "starting_time": {"nanoseconds_since_epoch": start},
+                   "duration": {"nanoseconds": duration}, "message_count": total}],
+        "custom_data": {}, "ros_distro": ROS_DISTRO,
+    }
+    tmp = Path(run_dir) / "metadata.yaml.tmp"
+    tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+    tmp.replace(Path(run_dir) / "metadata.yaml")
+
+
+def recover(run: str | Path) -> Path:
+    """Rewrite a recording that was not closed (its recorder was killed) into a complete one.
+
+    Reads the damaged file record by record up to the first unreadable byte, writes what it
+    read (schemas, channels, messages, attachments, metadata) to a new MCAP with an index and
+    summary, plus `metadata.yaml`, and keeps the original beside it as `<name>.incomplete`.
+    What the recorder had flushed to disk is kept; only the unflushed tail of the last chunk is
+    lost. Returns the run directory.
+    """
+    from mcap.exceptions import McapError
+    from mcap.records import Attachment, Channel, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    damaged = mcap_path_of(run)
+    run_dir = damaged.parent
+    kept = damaged.with_name(damaged.name + ".incomplete")
+    damaged.replace(kept)
+    schemas, channels = {}, {}
+    counts: Counter[str] = Counter()
+    first_ns, last_ns = None, 0
+    with open(kept, "rb") as src, open(damaged, "wb") as dst:
+        writer = Writer(dst, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
+        writer.start(profile=Profile.ROS2, library="uavswarm (recovered)")
+        try:
+            for record in StreamReader(src).records:
+                if isinstance(record, Schema) and record.id not in schemas:
+                    schemas[record.id] = (record, writer.register_schema(record.name, record.encoding, record.data))
+                elif isinstance(record, Channel) and record.id not in channels:
+                    channels[record.id] = (record, writer.register_channel(
+                        record.topic, record.message_encoding, schemas[record.schema_id][1], record.metadata))
+                elif isinstance(record, Message) and record.channel_id in channels:
+                    writer.add_message(channels[record.channel_id][1], record.log_time, record.data, record.publish_time, record.sequence)
+                    counts[channels[record.channel_id][0].topic] += 1
+                    first_ns = record.log_time if first_ns is None else min(first_ns, record.log_time)
+                    last_ns = max(last_ns, record.log_time)
+                elif isinstance(record, Attachment):
+                    writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type, record.data)
+                elif isinstance(record, Metadata):
+                    writer.add_metadata(record.name, record.metadata)
+        except (McapError, EOFError, ValueError):
+            pass  # the unreadable tail: everything before it is kept
+        writer.add_metadata("uavswarm.recovered", {"from": kept.name, "messages": str(sum(counts.values()))})
+        writer.finish()
+    types = {channel.topic: schemas[channel.schema_id][0].name for channel, _ in channels.values()}
+    write_bag_metadata(run_dir, damaged.name, types, counts, first_ns, last_ns)
+    return run_dir
 
 
 def mcap_path_of(run: str | Path) -> Path:

@@ -1,7 +1,7 @@
 """Every topic of a run, in one table: name, type, publisher, subscribers, meaning.
 
 The README's topic table is this table (`uavswarm topics` prints it). All topics use one QoS
-profile, `SWARM_QOS` in `ros/qos.py`: RELIABLE, VOLATILE, KEEP_LAST(100). Lockstep keeps at most
+profile, `SWARM_QOS` in `ros/runtime.py`: RELIABLE, VOLATILE, KEEP_LAST(100). Lockstep keeps at most
 two steps in flight per writer, so depth 100 never drops; per-aircraft topics avoid keyless
 topics shared by many writers.
 """

@@ -29,9 +29,7 @@ At the end it waits (bounded) until reliable readers acknowledged everything, th
 summary line on stderr: messages sent, wall duration, mean and max lateness (how long after its
 deadline a message was handed to DDS). Exit status: 0 done, 1 subscribers not found in time, 2 bad
 input (missing or unreadable recording, unknown topic, rate ≤ 0, bad start/stop), 130 on
-SIGINT/SIGTERM (summary still printed). rclpy installs its SIGINT/SIGTERM handlers only for the
-default context, and `ros_session` makes its own: the replayer installs them itself for the session
-(and removes them after), else SIGTERM would kill it outright and SIGINT be lost inside spin_once.
+SIGINT/SIGTERM (summary still printed).
 """
 from __future__ import annotations
 
@@ -247,15 +245,10 @@ def main(args) -> int:
 
     from rclpy.executors import ExternalShutdownException
 
-    from rclpy.signals import SignalHandlerOptions, install_signal_handlers, uninstall_signal_handlers
-
     replayer = None
     status = EXIT_OK
     try:
         with ros_session(("replay",)) as (executor, (node,)):
-            # rclpy installs its SIGINT/SIGTERM handlers only for the default context, and ros_session
-            # makes its own: without this, SIGTERM kills the process and SIGINT is lost inside spin_once.
-            install_signal_handlers(SignalHandlerOptions.ALL)
             replayer = Replayer(executor, node, classes, rate)
             try:
                 if not replayer.wait_for_subscribers(wait_n):
@@ -268,8 +261,6 @@ def main(args) -> int:
                 status = EXIT_INTERRUPTED
     except (KeyboardInterrupt, ExternalShutdownException):  # during set-up or teardown
         status = EXIT_INTERRUPTED
-    finally:
-        uninstall_signal_handlers()
     if replayer is not None:
         print(replayer.summary(status == EXIT_INTERRUPTED), file=sys.stderr)
     return status

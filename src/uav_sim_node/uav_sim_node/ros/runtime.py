@@ -30,8 +30,11 @@ def ros_session(node_names: Iterable[str], namespace: str = "") -> Iterator[tupl
     import rclpy
     from rclpy.experimental import EventsExecutor
 
+    from rclpy.signals import SignalHandlerOptions
+
     context = rclpy.context.Context()
-    rclpy.init(context=context)
+    # rclpy installs its SIGINT/SIGTERM handlers by itself only for the default context.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.ALL)
     executor = EventsExecutor(context=context)
     nodes = [rclpy.create_node(name, namespace=namespace, context=context) for name in node_names]
     for node in nodes:
