@@ -356,14 +356,12 @@ IDS = ("uav1", "uav2")
 
 
 def feed_step(ledger, k, broadcasts=None, skip=()):
-    """Everything the recorder receives for step k, except the topics in `skip`."""
+    """Everything the aircraft send the recorder for step k, except the topics in `skip`
+    (ticks are fed apart, through `on_tick`)."""
     broadcasts = broadcasts or {}
-    for topic in ("/clock", "/lockstep/tick"):
-        if topic not in skip:
-            ledger.on_message(topic)
     for a in IDS:
         for leaf in ("state", "cmd"):
-            if f"/{a}/{leaf}" not in skip:
+            if f"/{a}/{leaf}" not in skip and not (leaf == "cmd" and k == ledger.final_step):
                 ledger.on_message(f"/{a}/{leaf}")
         if broadcasts.get(a, True) and f"/{a}/broadcast" not in skip:
             ledger.on_message(f"/{a}/broadcast")
@@ -377,48 +375,38 @@ def test_ledger_diagnostics_due():
     assert RecorderLedger(IDS, 5, 10).diagnostics_due(10) == 3  # final step on the grid: no extra
 
 
-def test_ledger_complete_when_everything_of_step_k_is_here():
+def test_ledger_complete_once_the_next_tick_announces_what_step_k_sent():
     ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=12)
-    sent = {a: 0 for a in IDS}
+    ledger.on_tick(0, {a: 0 for a in IDS})
     for k in range(13):
         feed_step(ledger, k)
-        assert not ledger.complete(k)  # acks missing
-        for a in IDS:
-            sent[a] += 1
-            assert not ledger.complete(k)
-            ledger.on_ack(a, k, sent[a])
+        assert not ledger.complete(k)  # tick k+1 (the end tick for k = K) not yet here
+        ledger.on_tick(k + 1, {a: k + 1 for a in IDS})
         assert ledger.complete(k)
         assert not ledger.complete(k + 1)
-        ledger.forget_before(k)
-    ledger.on_ack("uav9", 0, 1)  # not in the roster: ignored
-    assert "uav9" not in ledger.acks
+        ledger.forget(k)
+        assert not ledger.complete(k)
 
 
-@pytest.mark.parametrize("missing", ["/clock", "/lockstep/tick", "/uav1/state", "/uav2/cmd", "/uav2/broadcast", "/uav1/diagnostics"])
+@pytest.mark.parametrize("missing", ["/uav1/state", "/uav2/cmd", "/uav2/broadcast", "/uav1/diagnostics"])
 def test_ledger_incomplete_while_any_message_of_step_k_is_missing(missing):
     ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=12)
     for k in range(5):
         feed_step(ledger, k)
-        for a in IDS:
-            ledger.on_ack(a, k, k + 1)
+        ledger.on_tick(k + 1, {a: k + 1 for a in IDS})
     assert ledger.complete(4)
     feed_step(ledger, 5, skip={missing})  # step 5: a diagnostics step
-    for a in IDS:
-        ledger.on_ack(a, 5, 6)
+    ledger.on_tick(6, {a: 6 for a in IDS})
     assert not ledger.complete(5)
     ledger.on_message(missing)
     assert ledger.complete(5)
 
 
-def test_ledger_broadcast_count_follows_the_ack_and_final_diagnostics():
+def test_ledger_broadcast_count_follows_the_end_tick_and_final_diagnostics():
     ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=7)
     for k in range(8):
         feed_step(ledger, k, broadcasts={"uav1": k % 3 == 0, "uav2": True})
-    ledger.on_ack("uav1", 7, 3)  # uav1 broadcast at k = 0, 3, 6
-    ledger.on_ack("uav2", 7, 9)  # claims one more broadcast than the recorder has
+    ledger.on_tick(8, {"uav1": 3, "uav2": 9})  # uav2 claims one more broadcast than the recorder has
     assert not ledger.complete(7)
-    ledger.on_ack("uav2", 7, 8)
+    ledger.on_tick(8, {"uav1": 3, "uav2": 8})  # uav1 broadcast at k = 0, 3, 6
     assert ledger.complete(7)
-    assert ledger.counts["/uav1/diagnostics"] == 3  # k = 0, 5 and the final step 7
-    ledger.forget_before(8)
-    assert not ledger.complete(7)  # the acks of step 7 are forgotten

@@ -66,7 +66,7 @@ class AircraftProcess:
         outs = len(self.scenario.out_neighbours(self.id))
         need = {f"/{self.id}/state": 1, f"/{self.id}/cmd": 1, f"/{self.id}/diagnostics": 1, f"/{self.id}/broadcast": outs + 1}
         if self.mode == "lockstep":
-            need[f"/{self.id}/ack"] = 2  # clock, recorder
+            need[f"/{self.id}/ack"] = 1  # the clock
         return {self.publishers[t]: n for t, n in need.items()}, {s: 1 for s in self.subscriptions}
 
     def wait_for_peers(self, timeout_s: float) -> None:

@@ -1,6 +1,6 @@
 """The lockstep clock: publishes tick k on /lockstep/tick (with every aircraft's broadcast count,
-see `lockstep.py`) and t_k on /clock once every aircraft and the recorder acknowledged step k−1,
-and a tick past the last step to end the run.
+see `lockstep.py`) and t_k on /clock once every aircraft acknowledged step k−1 and the recorder
+is no more than RECORDER_WINDOW_STEPS behind, and a tick past the last step to end the run.
 
     python -m uav_sim_node.clock --scenario FILE [--aircraft N] [--duration S]
 
@@ -20,6 +20,12 @@ from .scenario import ScenarioError, load
 from .topics import READY_STEP
 
 RECORDER = "recorder"
+RECORDER_WINDOW_STEPS = 10
+"""How many steps the recorder may lag. Tick k+1 needs every aircraft's ack of step k but only
+the recorder's ack of step k − W: the recorder leaves the critical path of a step, and since
+each writer sends at most one message per topic per step, at most W + 1 messages per writer are
+unrecorded, far inside the KEEP_LAST(100) history, so the reliable readers lose nothing. The
+recorder learns the last broadcast counts from the end tick and closes once it holds them all."""
 
 
 class LockstepClock:
@@ -31,6 +37,7 @@ class LockstepClock:
         self.broadcasts_sent: dict[str, int] = {}
         self.ready: set[str] = set()
         self.acked: dict[int, set[str]] = {}
+        self.recorded = -1  # the recorder acknowledges steps in order: its latest is enough
         self.current = -1
         self.subscriptions = [node.create_subscription(wire.UInt64MultiArray, f"/{p}/ack", lambda m, p=p: self.on_ack(p, m), SWARM_QOS)
                               for p in self.participants]
@@ -40,12 +47,20 @@ class LockstepClock:
         if step == READY_STEP:
             self.ready.add(participant)
             return
-        self.acked.setdefault(step, set()).add(participant)
-        if participant != RECORDER:
+        if participant == RECORDER:
+            self.recorded = step
+        else:
+            self.acked.setdefault(step, set()).add(participant)
             self.broadcasts_sent[participant] = int(msg.data[1])
-        while len(self.acked.get(self.current, ())) == len(self.participants) and self.current <= self.scenario.final_step:
-            del self.acked[self.current]
+        while self.may_advance():
+            self.acked.pop(self.current, None)
             self.tick(self.current + 1)
+
+    def may_advance(self) -> bool:
+        k, final = self.current, self.scenario.final_step
+        if k > final:
+            return False
+        return len(self.acked.get(k, ())) == len(self.scenario.ids) and self.recorded >= k - RECORDER_WINDOW_STEPS
 
     def tick(self, k: int) -> None:
         self.current = k
@@ -56,8 +71,7 @@ class LockstepClock:
         """Returns the wall time (s) from tick 0 to the last acknowledgement."""
         n = len(self.scenario.ids)
         if not spin_until(self.executor, lambda: len(self.ready) == len(self.participants)
-                          and self.tick_publisher.get_subscription_count() >= n + 1
-                          and self.clock_publisher.get_subscription_count() >= 1, discovery_timeout_s):
+                          and self.tick_publisher.get_subscription_count() >= n + 1, discovery_timeout_s):
             missing = sorted(set(self.participants) - self.ready)
             raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'}")
         start = time.perf_counter()

@@ -22,7 +22,8 @@ from .topics import swarm_topics
 
 
 def recorded_topics(scenario: Scenario) -> dict[str, str]:
-    return {t.name: t.type for t in swarm_topics(scenario.ids) if t.name != "/recorder/ack"}
+    """Acks are the clock's business only: the ticks carry what they say."""
+    return {t.name: t.type for t in swarm_topics(scenario.ids) if not t.name.endswith("/ack")}
 
 
 def run_facts(scenario: Scenario, mode: str, **extra) -> dict[str, str]:
@@ -47,6 +48,8 @@ def run_inprocess(scenario: Scenario, run_dir: Path, progress: Optional[Callable
             sent = []
             for stack in stacks:
                 for topic, msg in stack.step(k):
+                    if topic.endswith("/ack"):
+                        continue
                     data = wire.serialize_message(msg)
                     writer.write(topic, t_ns, data)
                     if topic.endswith("/broadcast"):

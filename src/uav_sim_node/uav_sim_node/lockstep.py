@@ -56,41 +56,37 @@ def parse_tick(data, roster: tuple[str, ...]) -> tuple[int, dict[str, int]]:
 
 
 class RecorderLedger:
-    """What the recorder must hold before it acknowledges step k: for every aircraft its ack of
-    step k, k+1 states, min(k+1, K) commands (none at the final step K), the n(k) broadcasts that ack announces and the
-    diagnostics due by step k; and tick k itself on /clock and /lockstep/tick."""
+    """What the recorder must hold before it acknowledges step k: for every aircraft k+1 states,
+    min(k+1, K) commands (none at the final step K), the n_j(k) broadcasts that tick k+1 (or
+    the end tick, for k = K) announces, and the diagnostics due by step k. The recorder hears no
+    acks: the next tick tells it everything they would."""
 
     def __init__(self, aircraft_ids: Iterable[str], diagnostics_every: int, final_step: int):
         self.ids = tuple(aircraft_ids)
         self.diagnostics_every = diagnostics_every
         self.final_step = final_step
         self.counts: dict[str, int] = {}
-        self.acks: dict[str, dict[int, int]] = {a: {} for a in self.ids}
+        self.announced: dict[int, dict[str, int]] = {}
 
     def on_message(self, topic: str) -> None:
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
-    def on_ack(self, sender: str, step: int, broadcasts_sent: int) -> None:
-        if sender in self.acks:
-            self.acks[sender][step] = broadcasts_sent
+    def on_tick(self, k: int, broadcasts_sent: Mapping[str, int]) -> None:
+        """Tick k announces n_j(k−1)."""
+        if k > 0:
+            self.announced[k - 1] = dict(broadcasts_sent)
 
     def diagnostics_due(self, k: int) -> int:
         return k // self.diagnostics_every + 1 + (k == self.final_step and k % self.diagnostics_every != 0)
 
     def complete(self, k: int) -> bool:
-        if self.counts.get("/clock", 0) < k + 1 or self.counts.get("/lockstep/tick", 0) < k + 1:
+        announced = self.announced.get(k)
+        if announced is None:
             return False
-        for a in self.ids:
-            announced = self.acks[a].get(k)
-            if announced is None:
-                return False
-            c = self.counts.get
-            if (c(f"/{a}/state", 0) < k + 1 or c(f"/{a}/cmd", 0) < min(k + 1, self.final_step)
-                    or c(f"/{a}/broadcast", 0) < announced
-                    or c(f"/{a}/diagnostics", 0) < self.diagnostics_due(k)):
-                return False
-        return True
+        c = self.counts.get
+        return all(c(f"/{a}/state", 0) >= k + 1 and c(f"/{a}/cmd", 0) >= min(k + 1, self.final_step)
+                   and c(f"/{a}/broadcast", 0) >= announced[a] and c(f"/{a}/diagnostics", 0) >= self.diagnostics_due(k)
+                   for a in self.ids)
 
-    def forget_before(self, k: int) -> None:
-        for a in self.ids:
-            self.acks[a] = {s: n for s, n in self.acks[a].items() if s >= k}
+    def forget(self, k: int) -> None:
+        self.announced.pop(k, None)

@@ -20,27 +20,32 @@ class OnboardStack:
         self.final_step = final_step
         self.received: dict[str, int] = {s: 0 for s in agent.neighbours.in_neighbours}
         self.diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / agent.step_s))
+        # One message object per topic, refilled each step (see `wire.odometry`).
+        self.messages = {"state": wire.Odometry(), "cmd": wire.Vector3Stamped(), "broadcast": wire.Odometry(),
+                         "ack": wire.UInt64MultiArray()}
 
     def topic(self, leaf: str) -> str:
         return f"/{self.id}/{leaf}"
 
     def step(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, object]]:
-        """Advance to step k and return [(topic, message)] in publication order: state; then,
+        """Advance to step k and return [(topic, message)] in publication order (the messages are
+        this stack's own, refilled at the next call: publish or serialise them before): state; then,
         except at the final step K (no interval follows it, so no command or broadcast is of
         use), cmd and the broadcast when the trigger fires; diagnostics when due; ack last.
         A run of K steps thus has K+1 states, K commands and at most K broadcasts."""
         agent = self.agent
         agent.advance(k)
         t = agent.time_of(k)
-        out = [(self.topic("state"), wire.state_message(self.id, t, agent.kinematics()))]
+        m = self.messages
+        out = [(self.topic("state"), wire.state_message(self.id, t, agent.kinematics(), m["state"]))]
         if k < self.final_step:
             report = agent.decide(k)
-            out.append((self.topic("cmd"), wire.command_message(t, agent.command)))
+            out.append((self.topic("cmd"), wire.command_message(t, agent.command, m["cmd"])))
             if report is not None:
-                out.append((self.topic("broadcast"), wire.broadcast_message(report)))
+                out.append((self.topic("broadcast"), wire.broadcast_message(report, m["broadcast"])))
         if self.diagnostics_due(k):
             out.append((self.topic("diagnostics"), wire.diagnostics_message(t, self.diagnostics(k, timing))))
-        out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events)))
+        out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events, m["ack"])))
         return out
 
     def diagnostics_due(self, k: int) -> bool:

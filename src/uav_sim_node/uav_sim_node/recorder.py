@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from .insim import recorded_topics, run_facts
-from .lockstep import RecorderLedger
+from .lockstep import RecorderLedger, parse_tick
 from .onboard import DIAGNOSTICS_PERIOD_S
 from .recording import RecordingError, RunWriter
 from .ros import wire
@@ -27,14 +27,10 @@ from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
 from .scenario import ScenarioError, load
 from .topics import READY_STEP
 
-STAMPED_TYPES = {"nav_msgs/msg/Odometry", "geometry_msgs/msg/Vector3Stamped", "diagnostic_msgs/msg/DiagnosticArray",
-                 "rosgraph_msgs/msg/Clock"}
-"""Types whose CDR starts with a builtin_interfaces/Time (a Header's stamp or the Clock itself)."""
-
-
 def cdr_stamp_ns(data: bytes) -> int:
-    """The leading Time of a stamped message, read in place: after the 4-byte CDR encapsulation
-    header come int32 sec and uint32 nanosec (little-endian, as Fast DDS writes on this host)."""
+    """The header stamp of a stamped message (every recorded aircraft topic), read in place:
+    after the 4-byte CDR encapsulation header come int32 sec and uint32 nanosec (little-endian,
+    as Fast DDS writes on this host)."""
     sec, nanosec = struct.unpack_from("<iI", data, 4)
     return sec * 1_000_000_000 + nanosec
 
@@ -70,62 +66,54 @@ class Recorder:
         diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / scenario.step_s))
         self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.final_step)
         self.next_ack = 0
-        self.sim_ns = 0
         self.wall_first: float | None = None
         self.wall_last = 0.0
         self.finished_aircraft: set[str] = set()
         self.done = False
         self.subscriptions = []
         for topic, type_name in self.topics.items():
-            if topic == "/swarm/markers" or (mode == "realtime" and (topic in ("/clock", "/lockstep/tick") or topic.endswith("/ack"))):
+            if topic in ("/swarm/markers", "/clock") or (mode == "realtime" and topic == "/lockstep/tick"):
                 continue
             msg_type = wire.message_class(type_name)
             self.subscriptions.append(node.create_subscription(
                 msg_type, topic, lambda data, t=topic, n=type_name: self.on_message(t, n, data), SWARM_QOS, raw=True))
         self.ack_publisher = node.create_publisher(wire.UInt64MultiArray, "/recorder/ack", SWARM_QOS) if mode == "lockstep" else None
 
-    def log_time_ns(self, topic: str, type_name: str, data: bytes) -> int | None:
-        """None: not part of the run (a readiness announcement)."""
-        if self.mode == "realtime":
-            return time.time_ns()
-        if type_name in STAMPED_TYPES:
-            return cdr_stamp_ns(data)
-        fields = wire.deserialize_message(data, wire.UInt64MultiArray).data
-        step = int(fields[0])
-        if step == READY_STEP or step > self.scenario.final_step:
-            return None
-        if topic != "/lockstep/tick":
-            self.ledger.on_ack(topic.split("/")[1], step, int(fields[1]))
-        return wire.nanoseconds_of(wire.stamp_of(step * self.scenario.step_s))
-
     def on_message(self, topic: str, type_name: str, data: bytes) -> None:
-        log_ns = self.log_time_ns(topic, type_name, data)
-        if log_ns is None or (topic == "/clock" and log_ns > wire.nanoseconds_of(wire.stamp_of(self.scenario.duration_s))):
-            self.done |= topic == "/clock"
-            return
         now = time.monotonic()
         self.wall_first = now if self.wall_first is None else self.wall_first
         self.wall_last = now
-        self.writer.write(topic, log_ns, data)
-        if topic == "/clock":
-            self.on_tick(log_ns)
-        elif self.mode == "lockstep":
+        if self.mode == "realtime":
+            self.writer.write(topic, time.time_ns(), data)
+            if topic.endswith("/diagnostics"):
+                self.on_realtime_diagnostics(topic, data)
+            return
+        if topic == "/lockstep/tick":
+            self.on_tick(data)
+        else:
+            self.writer.write(topic, cdr_stamp_ns(data), data)
             self.ledger.on_message(topic)
-            self.acknowledge()
-        elif topic.endswith("/diagnostics"):
-            self.on_realtime_diagnostics(topic, data)
-
-    def on_tick(self, t_ns: int) -> None:
-        k = round(t_ns * 1e-9 / self.scenario.step_s)
-        self.ledger.on_message("/clock")
-        self.progress.update(k * self.scenario.step_s)
         self.acknowledge()
+
+    def on_tick(self, data: bytes) -> None:
+        """Tick k is recorded, with the /clock message of t_k that use_sim_time readers expect;
+        the end tick (k = K+1) only announces the last broadcast counts."""
+        k, broadcasts_sent = parse_tick(wire.deserialize_message(data, wire.UInt64MultiArray).data, self.scenario.ids)
+        self.ledger.on_tick(k, broadcasts_sent)
+        if k > self.scenario.final_step:
+            return
+        t_s = k * self.scenario.step_s
+        t_ns = wire.nanoseconds_of(wire.stamp_of(t_s))
+        self.writer.write("/lockstep/tick", t_ns, data)
+        self.writer.write("/clock", t_ns, wire.serialize_message(wire.clock_message(t_s)))
+        self.progress.update(t_s)
 
     def acknowledge(self) -> None:
         while self.next_ack <= self.scenario.final_step and self.ledger.complete(self.next_ack):
             self.ack_publisher.publish(wire.ack_message(self.next_ack, 0))
-            self.ledger.forget_before(self.next_ack)
+            self.ledger.forget(self.next_ack)
             self.next_ack += 1
+        self.done = self.next_ack > self.scenario.final_step
 
     def on_realtime_diagnostics(self, topic: str, data: bytes) -> None:
         msg = wire.deserialize_message(data, wire.DiagnosticArray)

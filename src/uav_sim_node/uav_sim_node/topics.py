@@ -32,8 +32,9 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
         Topic(f"{ns}/broadcast", "nav_msgs/msg/Odometry", "event gate", "out-neighbours, recorder",
               "shared state, sent only when the trigger fires; the n-th message of a sender is its broadcast n; "
               "orientation points along the velocity (roll 0), twist = velocity in that frame", communication=True),
-        Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock, recorder",
-              "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, n] announces readiness"),
+        Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock",
+              "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, n] announces readiness; "
+              "not recorded (the next tick carries its count)"),
         Topic(f"{ns}/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "aircraft", "recorder",
               "every 1 s of simulated time and at the end: trigger counters, rejected messages, steps, deadline misses"),
     )
@@ -41,12 +42,13 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
 
 def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
     return (
-        Topic("/clock", "rosgraph_msgs/msg/Clock", "lockstep clock", "recorder, use_sim_time nodes", "simulated time t_k of step k (lockstep mode only)"),
+        Topic("/clock", "rosgraph_msgs/msg/Clock", "lockstep clock", "use_sim_time nodes",
+              "simulated time t_k of step k (lockstep mode only; the recorder writes it from the ticks)"),
         Topic("/lockstep/tick", "std_msgs/msg/UInt64MultiArray", "lockstep clock", "aircraft, recorder",
               "data = [k, n_uav1(k-1), ..., n_uavN(k-1)]: go for step k, with every aircraft's broadcast count so far; "
               "k = K+1 ends the run (lockstep mode only)"),
         Topic("/recorder/ack", "std_msgs/msg/UInt64MultiArray", "recorder", "clock",
-              "data = [step k]: the recorder holds every message of step k (lockstep mode only)"),
+              "data = [step k, 0]: the recorder holds every message of step k (lockstep mode only)"),
         Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "viewers",
               "the formation orbit and aircraft slots, for Foxglove, written once at the start"),
         *(t for a in aircraft_ids for t in aircraft_topics(a)),

@@ -28,8 +28,13 @@ WORLD_FRAME = "world"
 
 def stamp_of(t_s: float) -> Time:
     """Simulated seconds → builtin_interfaces/Time (nanosecond resolution, exact for t = k·dt grids in ns)."""
+    return set_stamp(Time(), t_s)
+
+
+def set_stamp(stamp: Time, t_s: float) -> Time:
     ns = round(t_s * 1e9)
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    return stamp
 
 
 def seconds_of(stamp: Time) -> float:
@@ -40,9 +45,12 @@ def nanoseconds_of(stamp: Time) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-def odometry(aircraft_id: str, t_s: float, position_m, velocity_mps, roll_rad: float, pitch_rad: float, yaw_rad: float) -> Odometry:
-    msg = Odometry()
-    msg.header.stamp = stamp_of(t_s)
+def odometry(aircraft_id: str, t_s: float, position_m, velocity_mps, roll_rad: float, pitch_rad: float, yaw_rad: float,
+             msg: Odometry | None = None) -> Odometry:
+    """Fill `msg` (a new one if None). Publishers copy what they send, so a node may refill one
+    message object every step: constructing the nested message classes costs more than the step."""
+    msg = Odometry() if msg is None else msg
+    set_stamp(msg.header.stamp, t_s)
     msg.header.frame_id = WORLD_FRAME
     msg.child_frame_id = f"{aircraft_id}/base_link"
     p = msg.pose.pose.position
@@ -68,16 +76,16 @@ def position(msg: Odometry) -> np.ndarray:
     return np.array([p.x, p.y, p.z])
 
 
-def state_message(aircraft_id: str, t_s: float, kin: Kinematics) -> Odometry:
-    return odometry(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad)
+def state_message(aircraft_id: str, t_s: float, kin: Kinematics, msg: Odometry | None = None) -> Odometry:
+    return odometry(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad, msg)
 
 
-def broadcast_message(report: BroadcastReport) -> Odometry:
+def broadcast_message(report: BroadcastReport, msg: Odometry | None = None) -> Odometry:
     """The shared state: orientation along the velocity vector (roll unknown to the receiver: 0)."""
     vx, vy, vz = report.velocity_mps
     yaw = math.atan2(vy, vx)
     pitch = math.atan2(vz, math.hypot(vx, vy))
-    return odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw)
+    return odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, msg)
 
 
 def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastReport:
@@ -85,16 +93,18 @@ def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastRepo
     return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg))
 
 
-def command_message(t_s: float, command) -> Vector3Stamped:
-    msg = Vector3Stamped()
-    msg.header.stamp = stamp_of(t_s)
+def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:
+    msg = Vector3Stamped() if msg is None else msg
+    set_stamp(msg.header.stamp, t_s)
     msg.header.frame_id = WORLD_FRAME
     msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in command)
     return msg
 
 
-def ack_message(step: int, broadcasts_sent: int) -> UInt64MultiArray:
-    return UInt64MultiArray(data=[step, broadcasts_sent])
+def ack_message(step: int, broadcasts_sent: int, msg: UInt64MultiArray | None = None) -> UInt64MultiArray:
+    msg = UInt64MultiArray() if msg is None else msg
+    msg.data = [step, broadcasts_sent]
+    return msg
 
 
 def clock_message(t_s: float) -> Clock:
