@@ -9,6 +9,7 @@ Real time: N = 4, 8, 16 at 50 Hz and N = 32 at 20 Hz, 20 s each: CPU load of all
 and the recorder (share of the machine's cores), neighbour delivery ratio (broadcasts received
 over broadcasts sent to in-neighbours, from the nodes' counters), timer lateness p50/p99/max and
 deadline misses per aircraft. Every run keeps discovery on localhost and gets its own domain.
+First, a probe measures how often the host itself stalls an idle process (see `host_stalls`).
 """
 from __future__ import annotations
 
@@ -61,6 +62,22 @@ def recorder_cpu(run_dir: Path) -> float | None:
     return float(value) if value else None
 
 
+def host_stalls(duration_s: float = 10.0, threshold_s: float = 0.005) -> dict:
+    """How often this machine stops a sleeping process for longer than `threshold_s`: a 1 ms
+    sleep loop on an otherwise idle machine. Virtual machines here stall for tens of ms about
+    once a second, which bounds what any real-time figure below can show."""
+    stalls = []
+    end = time.monotonic() + duration_s
+    while time.monotonic() < end:
+        before = time.monotonic()
+        time.sleep(0.001)
+        over = time.monotonic() - before - 0.001
+        if over > threshold_s:
+            stalls.append(over)
+    return {"probe_s": duration_s, "stalls_over_5ms": len(stalls), "stalls_per_s": len(stalls) / duration_s,
+            "max_stall_ms": 1e3 * max(stalls, default=0.0), "stalled_share": sum(stalls) / duration_s}
+
+
 def lockstep_point(n: int, out: Path, duration_s: float) -> dict:
     r = run(DEFAULT, n, "lockstep", duration_s, out)
     s = r["stats"]
@@ -91,7 +108,10 @@ def main() -> int:
     lockstep_s, realtime_s = (2.0, 5.0) if args.quick else (10.0, 20.0)
     results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": {"cores": os.cpu_count(), "python": platform.python_version(),
                                                                         "platform": platform.platform()},
-               "lockstep": [], "realtime": []}
+               "host": host_stalls(), "lockstep": [], "realtime": []}
+    h = results["host"]
+    print(f"host      {h['stalls_per_s']:.1f} stalls/s over 5 ms, max {h['max_stall_ms']:.0f} ms, "
+          f"{100 * h['stalled_share']:.1f} % of the time stalled", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         for n in (2, 4, 8, 16):

@@ -42,8 +42,6 @@ class AircraftProcess:
         plant, onboard, comm = nodes
         self.publishers = {}
         for leaf, owner in TOPIC_OWNER.items():
-            if mode == "realtime" and leaf == "ack":
-                continue
             msg_type = {"state": wire.Odometry, "cmd": wire.Vector3Stamped, "diagnostics": wire.DiagnosticArray,
                         "broadcast": wire.Odometry, "ack": wire.UInt64MultiArray}[leaf]
             self.publishers[f"/{aircraft_id}/{leaf}"] = nodes[owner].create_publisher(msg_type, f"/{aircraft_id}/{leaf}", SWARM_QOS)
@@ -53,6 +51,9 @@ class AircraftProcess:
                 wire.Odometry, f"/{sender}/broadcast", lambda msg, s=sender: self.on_broadcast(s, msg), SWARM_QOS))
         if mode == "lockstep":
             self.subscriptions.append(plant.create_subscription(wire.UInt64MultiArray, "/lockstep/tick", self.on_tick, SWARM_QOS))
+        else:
+            self.subscriptions.append(plant.create_subscription(wire.Header, "/swarm/start", self.on_start, SWARM_QOS))
+        self.start_epoch_ns: int | None = None
         self.timer_node = plant
         self.pending_tick: tuple[int, dict] | None = None
         self.started = False
@@ -65,8 +66,7 @@ class AircraftProcess:
     def required_matches(self) -> tuple[dict, dict]:
         outs = len(self.scenario.out_neighbours(self.id))
         need = {f"/{self.id}/state": 1, f"/{self.id}/cmd": 1, f"/{self.id}/diagnostics": 1, f"/{self.id}/broadcast": outs + 1}
-        if self.mode == "lockstep":
-            need[f"/{self.id}/ack"] = 1  # the clock
+        need[f"/{self.id}/ack"] = 1  # the clock (lockstep) or the recorder (real time, readiness only)
         return {self.publishers[t]: n for t, n in need.items()}, {s: 1 for s in self.subscriptions}
 
     def wait_for_peers(self, timeout_s: float) -> None:
@@ -77,7 +77,7 @@ class AircraftProcess:
 
     # -- lockstep -----------------------------------------------------------------------------
     def announce_ready(self) -> None:
-        if not self.started:
+        if not self.started and self.start_epoch_ns is None:
             self.publishers[f"/{self.id}/ack"].publish(wire.ack_message(READY_STEP, 0))
 
     def on_tick(self, msg) -> None:
@@ -110,16 +110,18 @@ class AircraftProcess:
             self.publishers[topic].publish(msg)
 
     # -- real time ----------------------------------------------------------------------------
+    def on_start(self, msg) -> None:
+        self.start_epoch_ns = wire.nanoseconds_of(msg.stamp)
+
     def run_realtime(self) -> None:
-        """Step k at wall time start + k·dt, spinning for messages in between. The schedule is
-        absolute (no drift): a late step is still taken, and counted as a deadline miss when it
-        starts more than one period late. Step 0, which pays for first-use costs (type support
-        loading, first publications), sets the epoch."""
+        """Step k at wall time start + k·dt, spinning for messages in between. The start is the
+        recorder's, common to all aircraft, so every link is up for the same span. The schedule
+        is absolute (no drift): a late step is still taken, and counted as a deadline miss when
+        it starts more than one period late."""
         dt = self.scenario.step_s
-        self.wall_start = time.monotonic()
-        self.step_realtime(0)
-        self.wall_start = time.monotonic()
-        for k in range(1, self.scenario.final_step + 1):
+        self.wall_start = time.monotonic() + (self.start_epoch_ns * 1e-9 - time.time())
+        self.cpu_start = time.process_time()
+        for k in range(self.scenario.final_step + 1):
             deadline = self.wall_start + k * dt
             while (remaining := deadline - time.monotonic()) > 0:
                 self.executor.spin_once(timeout_sec=remaining)
@@ -128,10 +130,10 @@ class AircraftProcess:
 
     def timing(self) -> dict:
         """Real-time health: deadline misses (a step starting over one period late), timer
-        lateness percentiles (s), and this process's CPU time and wall time so far (s)."""
+        lateness percentiles (s), and this process's CPU time and wall time since the start (s)."""
         p50, p99 = np.percentile(self.lateness_s, [50, 99])
         return {"deadline_misses": self.deadline_misses, "lateness_p50_s": float(p50), "lateness_p99_s": float(p99),
-                "max_lateness_s": max(self.lateness_s), "cpu_s": time.process_time(),
+                "max_lateness_s": max(self.lateness_s), "cpu_s": time.process_time() - self.cpu_start,
                 "wall_elapsed_s": time.monotonic() - self.wall_start}
 
     def step_realtime(self, k: int) -> None:
@@ -143,12 +145,13 @@ class AircraftProcess:
 
     # -- run ----------------------------------------------------------------------------------
     def run(self, discovery_timeout_s: float) -> None:
+        wire.warm_up()
         self.wait_for_peers(discovery_timeout_s)
+        announcer = self.timer_node.create_timer(0.2, self.announce_ready)
+        self.announce_ready()
+        spin_until(self.executor, lambda: self.started or self.start_epoch_ns is not None)
+        announcer.cancel()
         if self.mode == "lockstep":
-            announcer = self.timer_node.create_timer(0.2, self.announce_ready)
-            self.announce_ready()
-            spin_until(self.executor, lambda: self.started)
-            announcer.cancel()
             spin_until(self.executor, lambda: self.finished)
         else:
             self.run_realtime()

@@ -27,6 +27,10 @@ from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
 from .scenario import ScenarioError, load
 from .topics import READY_STEP
 
+START_DELAY_S = 0.5
+"""Real time: how far ahead of the last readiness the common start lies, for the start message
+to reach every aircraft."""
+
 def cdr_stamp_ns(data: bytes) -> int:
     """The header stamp of a stamped message (every recorded aircraft topic), read in place:
     after the 4-byte CDR encapsulation header come int32 sec and uint32 nanosec (little-endian,
@@ -72,12 +76,17 @@ class Recorder:
         self.done = False
         self.subscriptions = []
         for topic, type_name in self.topics.items():
-            if topic in ("/swarm/markers", "/clock") or (mode == "realtime" and topic == "/lockstep/tick"):
+            if topic in ("/swarm/markers", "/clock", "/swarm/start") or (mode == "realtime" and topic == "/lockstep/tick"):
                 continue
             msg_type = wire.message_class(type_name)
             self.subscriptions.append(node.create_subscription(
                 msg_type, topic, lambda data, t=topic, n=type_name: self.on_message(t, n, data), SWARM_QOS, raw=True))
         self.ack_publisher = node.create_publisher(wire.UInt64MultiArray, "/recorder/ack", SWARM_QOS) if mode == "lockstep" else None
+        self.start_publisher = node.create_publisher(wire.Header, "/swarm/start", SWARM_QOS) if mode == "realtime" else None
+        self.ready: set[str] = set()
+        if mode == "realtime":
+            self.subscriptions += [node.create_subscription(wire.UInt64MultiArray, f"/{a}/ack", lambda m, a=a: self.on_ready(a, m), SWARM_QOS)
+                                   for a in scenario.ids]
 
     def on_message(self, topic: str, type_name: str, data: bytes) -> None:
         now = time.monotonic()
@@ -125,13 +134,24 @@ class Recorder:
                     self.finished_aircraft.add(topic.split("/")[1])
         self.done = len(self.finished_aircraft) == len(self.scenario.ids)
 
+    def on_ready(self, aircraft: str, msg) -> None:
+        """Real time: once every aircraft is ready, give them one common start time."""
+        if msg.data[0] != READY_STEP or aircraft in self.ready:
+            return
+        self.ready.add(aircraft)
+        if len(self.ready) == len(self.scenario.ids):
+            start = wire.start_message(time.time() + START_DELAY_S)
+            self.start_publisher.publish(start)
+            self.writer.write("/swarm/start", wire.nanoseconds_of(start.stamp), wire.serialize_message(start))
+
     def announce_ready(self) -> None:
         if self.next_ack == 0 and self.ack_publisher is not None:
             self.ack_publisher.publish(wire.ack_message(READY_STEP, 0))
 
     def run(self, node, discovery_timeout_s: float, realtime_timeout_s: float) -> None:
         subs = {s: 1 for s in self.subscriptions}
-        pubs = {self.ack_publisher: 1} if self.ack_publisher is not None else {}
+        n = len(self.scenario.ids)
+        pubs = {self.ack_publisher: 1} if self.ack_publisher is not None else {self.start_publisher: n}
         if not spin_until(self.executor, lambda: matched(pubs, subs), discovery_timeout_s):
             raise TimeoutError(f"recorder: publishers not discovered within {discovery_timeout_s} s")
         if self.ack_publisher is not None:

@@ -32,9 +32,9 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
         Topic(f"{ns}/broadcast", "nav_msgs/msg/Odometry", "event gate", "out-neighbours, recorder",
               "shared state, sent only when the trigger fires; the n-th message of a sender is its broadcast n; "
               "orientation points along the velocity (roll 0), twist = velocity in that frame", communication=True),
-        Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock",
-              "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, n] announces readiness; "
-              "not recorded (the next tick carries its count)"),
+        Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock (lockstep), recorder (real time)",
+              "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, 0] announces readiness "
+              "(to the recorder in real-time mode); not recorded (the next tick carries its count)"),
         Topic(f"{ns}/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "aircraft", "recorder",
               "every 1 s of simulated time and at the end: trigger counters, rejected messages, steps, deadline misses"),
     )
@@ -49,6 +49,9 @@ def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
               "k = K+1 ends the run (lockstep mode only)"),
         Topic("/recorder/ack", "std_msgs/msg/UInt64MultiArray", "recorder", "clock",
               "data = [step k, 0]: the recorder holds every message of step k (lockstep mode only)"),
+        Topic("/swarm/start", "std_msgs/msg/Header", "recorder", "aircraft",
+              "real-time mode: stamp = the wall-clock time (system clock) at which every aircraft takes step 0, "
+              "sent once all announced readiness on their ack topic"),
         Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "viewers",
               "the formation orbit and aircraft slots, for Foxglove, written once at the start"),
         *(t for a in aircraft_ids for t in aircraft_topics(a)),

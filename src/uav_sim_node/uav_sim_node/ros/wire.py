@@ -16,7 +16,7 @@ from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
-from std_msgs.msg import UInt64MultiArray
+from std_msgs.msg import Header, UInt64MultiArray
 
 from event_comm import BroadcastReport
 
@@ -120,6 +120,19 @@ def diagnostics_message(t_s: float, statuses: dict[str, dict[str, object]]) -> D
         status.values = [KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in values.items()]
         msg.status.append(status)
     return msg
+
+
+def start_message(start_epoch_s: float) -> Header:
+    """Real-time start: every aircraft takes step 0 at this wall-clock time (system clock)."""
+    msg = Header(frame_id=WORLD_FRAME)
+    set_stamp(msg.stamp, start_epoch_s)
+    return msg
+
+
+def warm_up() -> None:
+    """Load every message type's support code before the run, so no step pays for it."""
+    for msg in (Odometry(), Vector3Stamped(), DiagnosticArray(), UInt64MultiArray(), Clock(), Header()):
+        deserialize_message(serialize_message(msg), type(msg))
 
 
 def message_class(type_name: str):
