@@ -29,23 +29,26 @@ class OnboardStack:
 
     def step(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, object]]:
         """Advance to step k and return [(topic, message)] in publication order (the messages are
-        this stack's own, refilled at the next call: publish or serialise them before): state; then,
-        except at the final step K (no interval follows it, so no command or broadcast is of
-        use), cmd and the broadcast when the trigger fires; diagnostics when due; ack last.
-        A run of K steps thus has K+1 states, K commands and at most K broadcasts."""
+        this stack's own, refilled at the next call: publish or serialise them before).
+
+        Except at the final step K (no interval follows it, so no command or broadcast is of use)
+        the aircraft decides; a run of K steps thus has K+1 states, K commands and at most K
+        broadcasts. The order puts the lockstep critical path first: the ack (the clock's next
+        tick waits for it), then the broadcast (neighbours need it at the next step), then what
+        only the recorder reads: state, cmd, diagnostics when due."""
         agent = self.agent
         agent.advance(k)
         t = agent.time_of(k)
         m = self.messages
-        out = [(self.topic("state"), wire.state_message(self.id, t, agent.kinematics(), m["state"]))]
+        report = agent.decide(k) if k < self.final_step else None
+        out = [(self.topic("ack"), wire.ack_message(k, agent.gate.counters.events, m["ack"]))]
+        if report is not None:
+            out.append((self.topic("broadcast"), wire.broadcast_message(report, m["broadcast"])))
+        out.append((self.topic("state"), wire.state_message(self.id, t, agent.kinematics(), m["state"])))
         if k < self.final_step:
-            report = agent.decide(k)
             out.append((self.topic("cmd"), wire.command_message(t, agent.command, m["cmd"])))
-            if report is not None:
-                out.append((self.topic("broadcast"), wire.broadcast_message(report, m["broadcast"])))
         if self.diagnostics_due(k):
             out.append((self.topic("diagnostics"), wire.diagnostics_message(t, self.diagnostics(k, timing))))
-        out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events, m["ack"])))
         return out
 
     def diagnostics_due(self, k: int) -> bool:
