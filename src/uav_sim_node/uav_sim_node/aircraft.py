@@ -149,7 +149,8 @@ class AircraftProcess:
         self.wait_for_peers(discovery_timeout_s)
         announcer = self.timer_node.create_timer(0.2, self.announce_ready)
         self.announce_ready()
-        spin_until(self.executor, lambda: self.started or self.start_epoch_ns is not None)
+        if not spin_until(self.executor, lambda: self.started or self.start_epoch_ns is not None, discovery_timeout_s):
+            raise TimeoutError(f"{self.id}: no {'tick' if self.mode == 'lockstep' else 'start'} within {discovery_timeout_s} s of being ready")
         announcer.cancel()
         if self.mode == "lockstep":
             spin_until(self.executor, lambda: self.finished)

@@ -135,14 +135,18 @@ class Recorder:
         self.done = len(self.finished_aircraft) == len(self.scenario.ids)
 
     def on_ready(self, aircraft: str, msg) -> None:
-        """Real time: once every aircraft is ready, give them one common start time."""
-        if msg.data[0] != READY_STEP or aircraft in self.ready:
-            return
-        self.ready.add(aircraft)
-        if len(self.ready) == len(self.scenario.ids):
-            start = wire.start_message(time.time() + START_DELAY_S)
-            self.start_publisher.publish(start)
-            self.writer.write("/swarm/start", wire.nanoseconds_of(start.stamp), wire.serialize_message(start))
+        if msg.data[0] == READY_STEP:
+            self.ready.add(aircraft)
+
+    def start_realtime(self, timeout_s: float) -> None:
+        """Real time: once every aircraft is ready (and hears this publisher), give them all one
+        start time."""
+        if not spin_until(self.executor, lambda: len(self.ready) == len(self.scenario.ids), timeout_s):
+            missing = sorted(set(self.scenario.ids) - self.ready)
+            raise TimeoutError(f"recorder: aircraft not ready within {timeout_s} s: {', '.join(missing)}")
+        start = wire.start_message(time.time() + START_DELAY_S)
+        self.start_publisher.publish(start)
+        self.writer.write("/swarm/start", wire.nanoseconds_of(start.stamp), wire.serialize_message(start))
 
     def announce_ready(self) -> None:
         if self.next_ack == 0 and self.ack_publisher is not None:
@@ -157,6 +161,8 @@ class Recorder:
         if self.ack_publisher is not None:
             announcer = node.create_timer(0.2, self.announce_ready)
             self.announce_ready()
+        else:
+            self.start_realtime(discovery_timeout_s)
         spin_until(self.executor, lambda: self.done, None if self.mode == "lockstep" else realtime_timeout_s)
         if self.ack_publisher is not None:
             announcer.cancel()
