@@ -135,7 +135,7 @@ def run_stats(run) -> dict:
         aircraft[a]["neighbour_broadcasts_received"] = None if received is None else int(received)
         aircraft[a]["neighbour_broadcasts_expected"] = expected
         aircraft[a]["delivery_ratio"] = None if received is None or expected == 0 else int(received) / expected
-    infrastructure = {t: n for t, n in counts.items() if t == "/clock" or t.endswith("/ack")}
+    infrastructure = {t: n for t, n in counts.items() if t in ("/lockstep/tick", "/swarm/start")}
     return {
         "run": str(mcap_path_of(run)),
         "scenario": run_facts.get("scenario"),
@@ -175,7 +175,7 @@ def format_stats(s: dict) -> str:
         + ("   (interrupted)" if s["interrupted"] else ""),
         f"separation    min {s['min_separation_m']:.2f} m ({s['min_separation_pair']} at t = {_fmt(s['min_separation_t_s'], '.2f')} s); "
         f"safety distance {s['safety_distance_m']:g} m; collisions {s['collisions']}",
-        f"messages      broadcasts {s['broadcasts_total']}, infrastructure (ticks, acks) {s['infrastructure_messages']}, "
+        f"messages      broadcasts {s['broadcasts_total']}, infrastructure {s['infrastructure_messages']} (ticks, start), "
         f"neighbour delivery {_fmt(s['delivery_ratio'] and 100 * s['delivery_ratio'], '.2f')} %",
         "",
         f"{'aircraft':<9}{'bcasts':>8}{'sent':>8}{'lost':>6}{'rate Hz':>9}{'iet min s':>11}{'iet med s':>11}{'track rms m':>13}{'final m':>9}{'misses':>8}",
