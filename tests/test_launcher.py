@@ -45,7 +45,9 @@ def test_ctrl_c_stops_every_process_and_leaves_a_readable_recording(tmp_path, pr
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (out.exists() and list(out.glob("*/logs/uav4.log"))):
         time.sleep(0.2)
-    time.sleep(4.0)  # let the run get going: discovery, then steps
+    deadline = time.monotonic() + 120  # let the run get going: discovery, then steps
+    while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 300_000:
+        time.sleep(0.2)
     children = descendants(launcher.pid)
     assert len(children) >= 6, "recorder, clock and four aircraft should be running"
     os.kill(launcher.pid, signal.SIGINT)
@@ -89,7 +91,10 @@ def test_killed_recorder_ends_the_run_and_its_recording_is_recovered(tmp_path, p
         recorder = next((pid for pid in descendants(launcher.pid)
                          if "uav_sim_node.recorder" in open(f"/proc/{pid}/cmdline").read().replace("\0", " ")), None)
     assert recorder is not None
-    time.sleep(5.0)
+    # Kill it once it has flushed a few chunks (256 KiB each) to disk.
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 1_000_000:
+        time.sleep(0.2)
     children = descendants(launcher.pid)
     os.kill(recorder, signal.SIGKILL)
     stdout, stderr = launcher.communicate(timeout=120)

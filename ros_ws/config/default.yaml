@@ -56,8 +56,28 @@ guidance:
   consensus_gain_per_s: 0.1
   max_correction_mps: 12.0
 communication:
-  trigger: {policy: periodic}        # every step (period_s defaults to step_s)
+  trigger: periodic           # the policy in use (--trigger periodic|static|dynamic overrides it)
+  triggers:                   # each policy's parameters (paper 001 eq. 25-27)
+    periodic: {period_s: 0.02}          # every step: the paper's "without ETM"
+    # The event triggers watch E_p, E_v: the aircraft's true position/velocity minus what its
+    # receivers estimate from its last broadcast (with the `estimate` below). T = w_p |E_p|^2 +
+    # w_v |E_v|^2 (+ |w_hat|^2/2 once an observer provides w_hat). Weights chosen so that T = 1
+    # at 1 m or 2 m/s of estimation error.
+    static:
+      threshold: 0.05                   # fires at about 0.22 m of estimation error
+      position_weight: 1.0              # 1/m^2
+      velocity_weight: 0.25             # 1/(m/s)^2
+      min_inter_event_s: 0.04           # two steps: the explicit bound against Zeno behaviour
+    dynamic:
+      nu_per_s: 2.0                     # nu (paper Table 2)
+      j_gain: 0.2                       # J_i (paper Table 2)
+      initial: 0.1                      # u_adp(0)
+      position_weight: 1.0
+      velocity_weight: 0.25
+      min_inter_event_s: 0.04
   graph: {type: ring, in_neighbours: 2}   # uavK hears uav(K-1) and uav(K-2), cyclically
-  estimate: zero_order_hold
+  # Receivers hold each neighbour's last tracking error (paper 001 shares e_p(t_k), e_v(t_k)):
+  # estimate = its reference now + (broadcast state - its reference then).
+  estimate: reference_offset
 disturbance:
   type: none

@@ -2,7 +2,8 @@
 # Launch one uavswarm run: a recorder, a lockstep clock (lockstep mode) and N aircraft processes.
 #
 #   ros_ws/launch/swarm.sh --scenario FILE [--aircraft N] [--mode lockstep|realtime]
-#                          [--duration S] [--out DIR] [--name NAME] [--timeout S] [--grace S]
+#                          [--duration S] [--trigger periodic|static|dynamic]
+#                          [--out DIR] [--name NAME] [--timeout S] [--grace S]
 #
 # The scenario is validated first: an invalid file exits 2 before any process starts.
 # Discovery stays on this host (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST unless set) and the run
@@ -18,14 +19,15 @@ repo=$(cd "$here/../.." && pwd)
 PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
-scenario="" aircraft="" mode=lockstep duration="" out="runs" name="" timeout="" grace=5
-usage() { sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+scenario="" aircraft="" mode=lockstep duration="" trigger="" out="runs" name="" timeout="" grace=5
+usage() { sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
     --aircraft) aircraft=${2:-}; shift 2 ;;
     --mode) mode=${2:-}; shift 2 ;;
     --duration) duration=${2:-}; shift 2 ;;
+    --trigger) trigger=${2:-}; shift 2 ;;
     --out) out=${2:-}; shift 2 ;;
     --name) name=${2:-}; shift 2 ;;
     --timeout) timeout=${2:-}; shift 2 ;;
@@ -40,13 +42,14 @@ case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expecte
 overrides=()
 [ -n "$aircraft" ] && overrides+=(--aircraft "$aircraft")
 [ -n "$duration" ] && overrides+=(--duration "$duration")
+[ -n "$trigger" ] && overrides+=(--trigger "$trigger")
 "$PY" -m uav_sim_node.cli validate "$scenario" "${overrides[@]}" >/dev/null || exit 2
 mapfile -t ids < <("$PY" -m uav_sim_node.cli roster "$scenario" ${aircraft:+--aircraft "$aircraft"})
 sim_duration=${duration:-$("$PY" -c 'import sys; from uav_sim_node.scenario import load; print(load(sys.argv[1]).duration_s)' "$scenario")}
 [ -n "$timeout" ] || timeout=$("$PY" -c "import sys; print(int(120 + 20 * float(sys.argv[1]) + 2 * int(sys.argv[2])))" "$sim_duration" "${#ids[@]}")
 
 scenario_name=$("$PY" -c 'import sys; from uav_sim_node.scenario import load; print(load(sys.argv[1]).name)' "$scenario")
-[ -n "$name" ] || name="${scenario_name}_${mode}_$(date +%Y%m%d-%H%M%S)_$$"
+[ -n "$name" ] || name="${scenario_name}_${mode}${trigger:+_$trigger}_$(date +%Y%m%d-%H%M%S)_$$"
 run_dir="$out/$name"
 if [ -e "$run_dir/metadata.yaml" ] || compgen -G "$run_dir/*.mcap" >/dev/null; then
   echo "swarm.sh: $run_dir already holds a recording" >&2; exit 2

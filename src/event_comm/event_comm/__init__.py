@@ -1,9 +1,12 @@
-"""Event-triggered communication (ROS-free core): trigger policies, the broadcast gate and the
+"""Event-triggered communication (ROS-free core): trigger policies, the broadcast gate, and the
 receiving side's neighbour estimates."""
+from .estimators import ESTIMATORS, ConstantVelocity, Estimator, ReferenceOffset, ZeroOrderHold, estimator_named
 from .gate import BroadcastGate, GateCounters
-from .neighbours import ESTIMATORS, NeighbourEstimate, NeighbourTable
+from .neighbours import NeighbourEstimate, NeighbourTable
 from .reports import BroadcastReport, ReportRejected, validate_report
-from .triggers import PeriodicTrigger, TriggerPolicy
+from .triggers import DynamicTrigger, PeriodicTrigger, StaticTrigger, TriggerFunction, TriggerPolicy, measurement_errors
 
-__all__ = ["BroadcastGate", "GateCounters", "ESTIMATORS", "NeighbourEstimate", "NeighbourTable",
-           "BroadcastReport", "ReportRejected", "validate_report", "PeriodicTrigger", "TriggerPolicy"]
+__all__ = ["ESTIMATORS", "ConstantVelocity", "Estimator", "ReferenceOffset", "ZeroOrderHold", "estimator_named",
+           "BroadcastGate", "GateCounters", "NeighbourEstimate", "NeighbourTable", "BroadcastReport", "ReportRejected",
+           "validate_report", "DynamicTrigger", "PeriodicTrigger", "StaticTrigger", "TriggerFunction", "TriggerPolicy",
+           "measurement_errors"]

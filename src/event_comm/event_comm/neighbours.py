@@ -3,13 +3,12 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import numpy as np
 
+from .estimators import Estimator, ZeroOrderHold
 from .reports import BroadcastReport, ReportRejected, validate_report
-
-ESTIMATORS = ("zero_order_hold", "propagate")
 
 
 @dataclass(frozen=True)
@@ -21,20 +20,16 @@ class NeighbourEstimate:
 
 
 class NeighbourTable:
-    """Latest report per in-neighbour, and estimates from it.
-
-    `zero_order_hold` keeps the last broadcast position; `propagate` extrapolates it with the
-    broadcast velocity, p̂_j(t) = p_j(t_s) + v_j (t − t_s). Estimates come in roster order
+    """Latest report per in-neighbour, and estimates from it (`estimators.py`: one estimator per
+    in-neighbour, zero-order hold by default). Estimates come in roster order
     (the order of `in_neighbours`) so that sums over neighbours agree bit for bit in every runner.
     Reports from aircraft outside `in_neighbours`, stale (older sequence number) reports and
     invalid ones are dropped and counted in `rejected` by reason.
     """
 
-    def __init__(self, in_neighbours: Sequence[str], estimator: str = "zero_order_hold"):
-        if estimator not in ESTIMATORS:
-            raise ValueError(f"estimator {estimator!r}: expected one of {ESTIMATORS}")
+    def __init__(self, in_neighbours: Sequence[str], estimators: Mapping[str, Estimator] | None = None):
         self.in_neighbours = tuple(in_neighbours)
-        self.estimator = estimator
+        self.estimators = {s: (estimators or {}).get(s, ZeroOrderHold()) for s in self.in_neighbours}
         self.latest: dict[str, BroadcastReport] = {}
         self.rejected: Counter[str] = Counter()
 
@@ -59,9 +54,7 @@ class NeighbourTable:
         out = []
         for sender in self.in_neighbours:
             report = self.latest.get(sender)
-            if report is None:
-                continue
-            age = t - report.stamp_s
-            position = report.position_m + report.velocity_mps * age if self.estimator == "propagate" else report.position_m
-            out.append(NeighbourEstimate(sender, position, report.velocity_mps, age))
+            if report is not None:
+                position, velocity = self.estimators[sender].predict(report, t)
+                out.append(NeighbourEstimate(sender, position, velocity, t - report.stamp_s))
         return out

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from event_comm import (ESTIMATORS, BroadcastGate, BroadcastReport, NeighbourTable, PeriodicTrigger, ReportRejected,
+from event_comm import (ESTIMATORS, BroadcastGate, ConstantVelocity, ZeroOrderHold, estimator_named, BroadcastReport, NeighbourTable, PeriodicTrigger, ReportRejected,
                         validate_report)
 from event_comm.reports import MAX_PLAUSIBLE_SPEED_MPS
 
@@ -150,7 +150,8 @@ def test_neighbour_table_rejected_reports_do_not_replace_the_latest():
        position=st.tuples(*[st.floats(-1e3, 1e3)] * 3), velocity=st.tuples(*[st.floats(-60.0, 60.0)] * 3))
 def test_estimators_closed_form(stamp, age, position, velocity):
     t = stamp + age
-    zoh, prop = NeighbourTable(["uav1"], "zero_order_hold"), NeighbourTable(["uav1"], "propagate")
+    zoh = NeighbourTable(["uav1"], {"uav1": estimator_named("zero_order_hold")})
+    prop = NeighbourTable(["uav1"], {"uav1": estimator_named("propagate")})
     for table in (zoh, prop):
         assert table.estimates(t) == []
         table.receive(report("uav1", 1, stamp, position, velocity))
@@ -165,17 +166,17 @@ def test_estimators_closed_form(stamp, age, position, velocity):
 
 def test_default_estimator_is_zero_order_hold():
     table = NeighbourTable(["uav1"])
-    assert table.estimator == "zero_order_hold"
+    assert isinstance(table.estimators["uav1"], ZeroOrderHold)
     table.receive(report("uav1", 1, 0.0, (0.0, 0.0, 0.0), (10.0, 0.0, 0.0)))
     np.testing.assert_array_equal(table.estimates(5.0)[0].position_m, [0.0, 0.0, 0.0])
-    assert ESTIMATORS == ("zero_order_hold", "propagate")
+    assert ESTIMATORS == ("zero_order_hold", "propagate", "reference_offset")
 
 
 @settings(max_examples=50, deadline=None)
 @given(order=st.permutations(["uav4", "uav1", "uav3", "uav2"]), missing=st.sets(st.sampled_from(["uav4", "uav1", "uav3", "uav2"])))
 def test_estimates_come_in_roster_order_regardless_of_arrival(order, missing):
     roster = ["uav3", "uav1", "uav4", "uav2"]  # the in_neighbours order, not sorted
-    table = NeighbourTable(roster, "propagate")
+    table = NeighbourTable(roster, {s: ConstantVelocity() for s in roster})
     for sender in order:
         if sender not in missing:
             table.receive(report(sender, 1, 0.0, (float(sender[-1]), 0.0, 0.0)))
@@ -188,4 +189,9 @@ def test_estimates_come_in_roster_order_regardless_of_arrival(order, missing):
 @pytest.mark.parametrize("name", ["kalman", "", "Propagate", None])
 def test_invalid_estimator_name_raises(name):
     with pytest.raises(ValueError, match="expected"):
-        NeighbourTable(["uav1"], name)
+        estimator_named(name)
+
+
+def test_reference_offset_needs_a_reference():
+    with pytest.raises(ValueError, match="reference"):
+        estimator_named("reference_offset")

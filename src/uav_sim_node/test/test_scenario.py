@@ -54,7 +54,7 @@ def test_default_file_resolves_to_four_aircraft():
     assert sc.guidance == {"type": "reference_tracking", "position_gain_per_s": 0.25, "velocity_gain_per_s": 1.0,
                            "consensus_gain_per_s": 0.1, "max_correction_mps": 12.0}
     c = sc.communication
-    assert (c.policy, c.period_s, c.estimator) == ("periodic", 0.02, "zero_order_hold")  # period defaults to step_s
+    assert (c.policy, c.period_s, c.estimator) == ("periodic", 0.02, "reference_offset")
     assert sc.disturbance.kind == "none" and sc.disturbance.amplitude_mps2 == (0.0, 0.0, 0.0)
 
 
@@ -226,8 +226,14 @@ INVALID = [
     ("incomplete initial state", _set(["aircraft", 0, "initial"], {"position_m": [0, 0, 150], "airspeed_mps": 40}),
      "aircraft[0].initial.course_deg"),
     ("bad estimator", _set(["communication", "estimate"], "kalman"), "communication.estimate"),
-    ("negative period", _set(["communication", "trigger", "period_s"], -0.1), "communication.trigger.period_s"),
-    ("unknown trigger policy", _set(["communication", "trigger", "policy"], "dynamic_etm"), "communication.trigger.policy"),
+    ("negative period", _set(["communication", "triggers", "periodic", "period_s"], -0.1), "communication.triggers.periodic.period_s"),
+    ("unknown trigger policy", _set(["communication", "trigger"], "dynamic_etm"), "communication.trigger"),
+    ("negative dynamic nu", _set(["communication", "triggers", "dynamic", "nu_per_s"], -2.0), "communication.triggers.dynamic.nu_per_s"),
+    ("missing static threshold", _set(["communication", "triggers", "static"], {"position_weight": 1.0, "velocity_weight": 1.0,
+                                                                                "min_inter_event_s": 0.0}), "communication.triggers.static.threshold"),
+    ("unknown trigger key", _set(["communication", "triggers", "dynamic", "sigma"], 1.0), "communication.triggers.dynamic.sigma"),
+    ("policy without parameters", lambda raw: raw["communication"].update(trigger="static", triggers={}),
+     "communication.triggers.static"),
     ("bad orbit direction", _set(["formation", "direction"], "sideways"), "formation.direction"),
     ("negative gain", _set(["guidance", "position_gain_per_s"], -1.0), "guidance.position_gain_per_s"),
     ("empty name", _set(["name"], ""), "name"),

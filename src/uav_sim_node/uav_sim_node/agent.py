@@ -14,7 +14,8 @@ from typing import Optional
 
 import numpy as np
 
-from event_comm import BroadcastGate, BroadcastReport, NeighbourTable, PeriodicTrigger
+from event_comm import (BroadcastGate, BroadcastReport, DynamicTrigger, NeighbourTable, PeriodicTrigger, StaticTrigger,
+                        TriggerFunction, estimator_named)
 from formation_guidance import OrbitReference, ReferenceTracker, TrackingGains
 
 from .plants import KinematicLimits, KinematicPlant, Kinematics, PointMassLimits, PointMassPlant
@@ -83,6 +84,16 @@ def slot_reference(scenario: Scenario, spec: AircraftSpec) -> OrbitReference:
     return OrbitReference(o.center_m, o.radius_m, o.airspeed_mps, spec.phase_rad, o.direction)
 
 
+def build_trigger(policy: str, p: dict, receivers_estimate):
+    """The policy of the scenario; an event trigger watches the receivers' estimate of this aircraft."""
+    if policy == "periodic":
+        return PeriodicTrigger(p["period_s"])
+    function = TriggerFunction(p["position_weight"], p["velocity_weight"])
+    if policy == "static":
+        return StaticTrigger(receivers_estimate, function, p["threshold"], p["min_inter_event_s"])
+    return DynamicTrigger(receivers_estimate, function, p["nu_per_s"], p["j_gain"], p["min_inter_event_s"], p["initial"])
+
+
 def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     spec = scenario.spec(aircraft_id)
     plant = build_plant(spec, scenario)
@@ -94,6 +105,9 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     guidance = ReferenceTracker(plant, slot_reference(scenario, spec),
                                 {s: slot_reference(scenario, scenario.spec(s)) for s, _ in in_edges},
                                 dict(in_edges), gains)
-    gate = BroadcastGate(aircraft_id, PeriodicTrigger(scenario.communication.period_s))
-    neighbours = NeighbourTable([s for s, _ in in_edges], scenario.communication.estimator)
+    comm = scenario.communication
+    own_estimate = estimator_named(comm.estimator, slot_reference(scenario, spec))
+    gate = BroadcastGate(aircraft_id, build_trigger(comm.policy, comm.trigger, own_estimate))
+    neighbours = NeighbourTable([s for s, _ in in_edges],
+                                {s: estimator_named(comm.estimator, slot_reference(scenario, scenario.spec(s))) for s, _ in in_edges})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)

@@ -164,6 +164,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--scenario", required=True)
     parser.add_argument("--id", required=True, help="aircraft id, uavK")
     parser.add_argument("--aircraft", type=int, help="roster size N (default: the scenario's list)")
+    parser.add_argument("--trigger", help="broadcast trigger policy (default: the scenario's)")
     parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--discovery-timeout", type=float, default=60.0)
@@ -173,7 +174,7 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
-        scenario = load(args.scenario, args.aircraft, args.duration)
+        scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
         scenario.spec(args.id)
     except ScenarioError as err:
         print(f"{args.id}: invalid input: {err}", file=sys.stderr)

@@ -3,6 +3,7 @@
     uavswarm validate FILE [--aircraft N] [--duration S]     exit 0 valid, 2 invalid (message names the key)
     uavswarm sim --scenario FILE [--aircraft N] [--duration S] [--out DIR]   in-process runner
     uavswarm stats RUN [--json]                              numbers out of a recording
+    uavswarm compare RUN RUN ... [--json] [--plots DIR]      several runs as one table (+ trigger plots)
     uavswarm replay RUN [--rate R] [--topics T ...] [--start S] [--stop S] [--wait-for-subscribers N]
     uavswarm recover RUN                                     complete a recording whose recorder was killed
     uavswarm topics                                          the topic table
@@ -32,16 +33,17 @@ def _scenario_args(parser: argparse.ArgumentParser, positional: bool = False) ->
         parser.add_argument("--scenario", required=True)
     parser.add_argument("--aircraft", type=int, help="roster size N")
     parser.add_argument("--duration", type=float, help="simulated seconds")
+    parser.add_argument("--trigger", help="broadcast trigger policy: periodic, static or dynamic (default: the scenario's)")
 
 
 def cmd_validate(args) -> int:
-    scenario = load(args.scenario, args.aircraft, args.duration)
+    scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
     print(f"{args.scenario}: valid ({len(scenario.ids)} aircraft, {scenario.duration_s:g} s in steps of {scenario.step_s:g} s)")
     return 0
 
 
 def cmd_roster(args) -> int:
-    print("\n".join(load(args.scenario, args.aircraft).ids))
+    print("\n".join(load(args.scenario, args.aircraft, args.duration, args.trigger).ids))
     return 0
 
 
@@ -49,7 +51,7 @@ def cmd_sim(args) -> int:
     from .insim import run_inprocess
     from .stats import format_stats, run_stats
 
-    scenario = load(args.scenario, args.aircraft, args.duration)
+    scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
     run_dir = Path(args.out) / (args.name or run_name(scenario.name, "inprocess"))
     run_inprocess(scenario, run_dir)
     print(f"recording: {run_dir}")
@@ -62,6 +64,17 @@ def cmd_stats(args) -> int:
 
     stats = run_stats(args.run)
     print(to_json(stats) if args.json else format_stats(stats))
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare, format_table, plot_triggers, to_json
+
+    result = compare(args.runs)
+    print(to_json(result) if args.json else format_table(result))
+    if args.plots:
+        for path in plot_triggers(result, Path(args.plots)):
+            print(f"plot: {path}", file=sys.stderr)
     return 0
 
 
@@ -103,6 +116,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run", help="run directory or .mcap file")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_stats)
+    p = sub.add_parser("compare", help="several runs as one table")
+    p.add_argument("runs", nargs="+", help="run directories or .mcap files; the first periodic one is the baseline")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--plots", help="write trigger_counts.png and inter_event_intervals.png into this directory")
+    p.set_defaults(func=cmd_compare)
     p = sub.add_parser("replay", help="republish a recording on its original topics")
     p.add_argument("run")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor")

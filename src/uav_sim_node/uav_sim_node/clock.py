@@ -86,11 +86,12 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m uav_sim_node.clock", description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", required=True)
     parser.add_argument("--aircraft", type=int)
+    parser.add_argument("--trigger", help="broadcast trigger policy (default: the scenario's)")
     parser.add_argument("--duration", type=float)
     parser.add_argument("--discovery-timeout", type=float, default=60.0)
     args = parser.parse_args(argv)
     try:
-        scenario = load(args.scenario, args.aircraft, args.duration)
+        scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
     except ScenarioError as err:
         print(f"clock: invalid input: {err}", file=sys.stderr)
         return 2

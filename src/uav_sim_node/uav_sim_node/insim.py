@@ -27,7 +27,7 @@ def recorded_topics(scenario: Scenario) -> dict[str, str]:
 
 
 def run_facts(scenario: Scenario, mode: str, **extra) -> dict[str, str]:
-    return {"scenario": scenario.name, "mode": mode, "aircraft": ",".join(scenario.ids), "step_s": repr(scenario.step_s),
+    return {"scenario": scenario.name, "mode": mode, "trigger": scenario.communication.policy, "aircraft": ",".join(scenario.ids), "step_s": repr(scenario.step_s),
             "duration_s": repr(scenario.duration_s), "final_step": scenario.final_step, "safety_distance_m": repr(scenario.safety_distance_m),
             **extra}
 

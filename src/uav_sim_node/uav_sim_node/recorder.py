@@ -183,13 +183,14 @@ def main(argv=None) -> int:
     parser.add_argument("--scenario", required=True)
     parser.add_argument("--out", required=True, help="run directory to create")
     parser.add_argument("--aircraft", type=int)
+    parser.add_argument("--trigger", help="broadcast trigger policy (default: the scenario's)")
     parser.add_argument("--duration", type=float)
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--progress", action="store_true", help="show simulated time and real-time factor on stderr")
     parser.add_argument("--discovery-timeout", type=float, default=60.0)
     args = parser.parse_args(argv)
     try:
-        scenario = load(args.scenario, args.aircraft, args.duration)
+        scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
     except ScenarioError as err:
         print(f"recorder: invalid input: {err}", file=sys.stderr)
         return 2

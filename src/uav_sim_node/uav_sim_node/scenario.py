@@ -26,8 +26,15 @@ AIRCRAFT_ID = re.compile(r"^uav([1-9][0-9]*)$")
 MODEL_KINDS = ("point_mass", "kinematic")
 FORMATION_TYPES = ("orbit",)
 GRAPH_TYPES = ("ring", "complete", "explicit")
-TRIGGER_POLICIES = ("periodic",)
-ESTIMATORS = ("zero_order_hold", "propagate")
+TRIGGER_POLICIES = ("periodic", "static", "dynamic")
+TRIGGER_KEYS = {  # policy → key → (requirement, default or ... for required)
+    "periodic": {"period_s": ("positive", None)},
+    "static": {"threshold": ("positive", ...), "position_weight": ("nonnegative", ...), "velocity_weight": ("nonnegative", ...),
+               "min_inter_event_s": ("nonnegative", ...)},
+    "dynamic": {"nu_per_s": ("positive", ...), "j_gain": ("positive", ...), "position_weight": ("nonnegative", ...),
+                "velocity_weight": ("nonnegative", ...), "min_inter_event_s": ("nonnegative", ...), "initial": ("nonnegative", 0.0)},
+}
+ESTIMATORS = ("zero_order_hold", "propagate", "reference_offset")
 DISTURBANCE_TYPES = ("none", "sinusoidal")
 TOP_LEVEL_KEYS = {"name", "description", "duration_s", "step_s", "seed", "safety_distance_m", "formation",
                   "models", "aircraft", "generate", "guidance", "communication", "disturbance"}
@@ -132,9 +139,13 @@ class Orbit:
 @dataclass(frozen=True)
 class Communication:
     policy: str
-    period_s: float
+    trigger: dict  # the policy's parameters (SI), see TRIGGER_KEYS
     estimator: str
     in_edges: dict  # receiver id -> tuple of (sender id, weight), roster order
+
+    @property
+    def period_s(self) -> float | None:
+        return self.trigger.get("period_s")
 
 
 @dataclass(frozen=True)
@@ -288,16 +299,35 @@ def _guidance(raw) -> dict:
     return {"type": body["type"], **{k: _number(body, k, "guidance", minimum=0.0) for k in keys}}
 
 
-def _communication(raw, ids, step_s) -> Communication:
+def _communication(raw, ids, step_s, policy_override: str | None) -> Communication:
+    """`trigger:` names the policy in use; `triggers:` holds each policy's parameters (periodic
+    needs none: its period defaults to one step). `policy_override` is `--trigger`."""
     body = _section(_get(raw, "communication", ""), "communication")
-    _no_unknown_keys(body, {"trigger", "graph", "estimate"}, "communication")
-    trigger = _section(_get(body, "trigger", "communication"), "communication.trigger")
-    _no_unknown_keys(trigger, {"policy", "period_s"}, "communication.trigger")
-    policy = _choice(trigger, "policy", "communication.trigger", TRIGGER_POLICIES)
-    period = _number(trigger, "period_s", "communication.trigger", positive=True, default=step_s)
+    _no_unknown_keys(body, {"trigger", "triggers", "graph", "estimate"}, "communication")
+    policy = _choice(body, "trigger", "communication", TRIGGER_POLICIES)
+    if policy_override is not None:
+        policy = _choice({"--trigger": policy_override}, "--trigger", "", TRIGGER_POLICIES)
+    table = _section(_get(body, "triggers", "communication", {}), "communication.triggers")
+    _no_unknown_keys(table, set(TRIGGER_POLICIES), "communication.triggers")
+    parameters = {name: _trigger_parameters(_section(table.get(name, {}), f"communication.triggers.{name}"), name, step_s)
+                  for name in TRIGGER_POLICIES if name in table or name == "periodic"}
+    if policy not in parameters:
+        raise ScenarioError(f"communication.triggers.{policy}", None, f"the parameters of the '{policy}' trigger in use")
     estimator = _choice(body, "estimate", "communication", ESTIMATORS, "zero_order_hold")
     graph = _section(_get(body, "graph", "communication"), "communication.graph")
-    return Communication(policy, period, estimator, _in_edges(graph, ids))
+    return Communication(policy, parameters[policy], estimator, _in_edges(graph, ids))
+
+
+def _trigger_parameters(body: dict, policy: str, step_s: float) -> dict:
+    path = f"communication.triggers.{policy}"
+    keys = TRIGGER_KEYS[policy]
+    _no_unknown_keys(body, set(keys), path)
+    out = {}
+    for key, (requirement, default) in keys.items():
+        default = step_s if (policy, key) == ("periodic", "period_s") else default
+        out[key] = _number(body, key, path, default=default, positive=requirement == "positive",
+                           minimum=0.0 if requirement == "nonnegative" else None)
+    return out
 
 
 def _in_edges(graph: dict, ids: tuple[str, ...]) -> dict:
@@ -358,8 +388,9 @@ def parse(text: str) -> dict:
     return _section(raw, "scenario file")
 
 
-def resolve(text: str, aircraft: int | None = None, duration_s: float | None = None) -> Scenario:
-    """Validate the whole file, then apply the overrides `--aircraft N` and `--duration S`."""
+def resolve(text: str, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None) -> Scenario:
+    """Validate the whole file, then apply the overrides `--aircraft N`, `--duration S` and
+    `--trigger POLICY`."""
     raw = parse(text)
     _no_unknown_keys(raw, TOP_LEVEL_KEYS, "")
     if aircraft is not None and (isinstance(aircraft, bool) or not isinstance(aircraft, int) or aircraft < 1):
@@ -377,11 +408,11 @@ def resolve(text: str, aircraft: int | None = None, duration_s: float | None = N
     orbit = _orbit(raw)
     roster = _roster(raw, models, orbit, aircraft)
     ids = tuple(a.id for a in roster)
-    communication = _communication(raw, ids, step_s)
+    communication = _communication(raw, ids, step_s, trigger)
     return Scenario(name, text, duration, step_s, _number(raw, "seed", "", integer=True, default=0),
                     _number(raw, "safety_distance_m", "", positive=True), orbit, roster, _guidance(raw),
                     communication, _disturbance(raw))
 
 
-def load(path: str | Path, aircraft: int | None = None, duration_s: float | None = None) -> Scenario:
-    return resolve(load_text(path), aircraft, duration_s)
+def load(path: str | Path, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None) -> Scenario:
+    return resolve(load_text(path), aircraft, duration_s, trigger)

@@ -102,12 +102,14 @@ def inter_event(stamps: list) -> dict:
     return {"inter_event_min_s": float(gaps.min()), "inter_event_median_s": float(np.median(gaps))}
 
 
-def run_stats(run) -> dict:
+def run_stats(run, with_events: bool = False) -> dict:
+    """`with_events`: also the broadcast stamps per aircraft, under "events" (for plots)."""
     facts = read_metadata(run)
     run_facts = facts.get("uavswarm", {})
     result = facts.get("uavswarm.result", {})
     ids = [a for a in run_facts.get("aircraft", "").split(",") if a]
-    scenario = resolve(read_attachment(run, "scenario.yaml").decode(), aircraft=len(ids), duration_s=float(run_facts["duration_s"]))
+    scenario = resolve(read_attachment(run, "scenario.yaml").decode(), aircraft=len(ids), duration_s=float(run_facts["duration_s"]),
+                       trigger=run_facts.get("trigger"))
     counts, tracks, broadcast_stamps, diagnostics = load_run(run)
     duration = scenario.duration_s
     tracking = tracking_errors(scenario, tracks)
@@ -140,6 +142,7 @@ def run_stats(run) -> dict:
         "run": str(mcap_path_of(run)),
         "scenario": run_facts.get("scenario"),
         "mode": run_facts.get("mode"),
+        "trigger": scenario.communication.policy,
         "aircraft_count": len(ids),
         "steps": scenario.final_step,
         "duration_s": duration,
@@ -153,6 +156,7 @@ def run_stats(run) -> dict:
         **separation(tracks, scenario.safety_distance_m),
         "aircraft": aircraft,
         "topics": dict(sorted(counts.items())),
+        **({"events": broadcast_stamps} if with_events else {}),
     }
 
 
@@ -170,7 +174,8 @@ def _fmt(value, spec: str) -> str:
 def format_stats(s: dict) -> str:
     lines = [
         f"run           {s['run']}",
-        f"scenario      {s['scenario']}  ({s['mode']}, {s['aircraft_count']} aircraft, {s['steps']} steps, {s['duration_s']:g} s simulated)",
+        f"scenario      {s['scenario']}  ({s['mode']}, {s['trigger']} trigger, {s['aircraft_count']} aircraft, {s['steps']} steps, "
+        f"{s['duration_s']:g} s simulated)",
         f"wall time     {_fmt(s['wall_time_s'], '.2f')} s   real-time factor {_fmt(s['real_time_factor'], '.2f')}"
         + ("   (interrupted)" if s["interrupted"] else ""),
         f"separation    min {s['min_separation_m']:.2f} m ({s['min_separation_pair']} at t = {_fmt(s['min_separation_t_s'], '.2f')} s); "
