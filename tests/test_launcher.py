@@ -16,6 +16,16 @@ from uav_sim_node.recording import read_metadata
 pytestmark = pytest.mark.dds
 
 
+def node_role(pid: int) -> str | None:
+    """'aircraft', 'clock' or 'recorder' for a uavswarm process, else None."""
+    try:
+        words = open(f"/proc/{pid}/cmdline").read().split("\0")
+    except OSError:
+        return None
+    module = next((w for w in words if w.startswith("uav_sim_node.")), "")
+    return module.split(".", 1)[1] if module.split(".", 1)[-1] in ("aircraft", "clock", "recorder") else None
+
+
 def test_invalid_scenario_starts_nothing(tmp_path, processes, dds_env):
     bad = tmp_path / "bad.yaml"
     bad.write_text(DEFAULT_SCENARIO.read_text().replace("mass_kg: 203.0", "mass_kg: -203.0"))
@@ -49,7 +59,8 @@ def test_ctrl_c_stops_every_process_and_leaves_a_readable_recording(tmp_path, pr
     while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 300_000:
         time.sleep(0.2)
     children = descendants(launcher.pid)
-    assert len(children) >= 6, "recorder, clock and four aircraft should be running"
+    roles = sorted(role for pid in children if (role := node_role(pid)))
+    assert roles == ["aircraft"] * 4 + ["clock", "recorder"], roles
     os.kill(launcher.pid, signal.SIGINT)
     stdout, stderr = launcher.communicate(timeout=60)
     assert launcher.returncode == 130, stderr
@@ -72,9 +83,12 @@ def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, pro
     assert stats["mode"] == "realtime"
     assert 0.7 < stats["real_time_factor"] < 1.3
     for aircraft, s in stats["aircraft"].items():
-        assert s["deadline_misses"] is not None and s["deadline_misses"] >= 0, aircraft
+        assert isinstance(s["deadline_misses"], int) and s["deadline_misses"] < 200, aircraft
+        assert s["lateness_p50_s"] < 0.02, aircraft  # most steps start within their period
         assert s["broadcasts_sent"] == 200, aircraft
-        assert s["broadcasts_lost"] is not None and s["broadcasts_lost"] >= 0, aircraft
+        assert s["broadcasts_lost"] == 0, aircraft  # reliable, and the recorder waits for the last states
+        assert s["states"] == 201, aircraft
+    assert stats["delivery_ratio"] > 0.99
     assert "misses" in result.stdout
 
 
@@ -88,8 +102,7 @@ def test_killed_recorder_ends_the_run_and_its_recording_is_recovered(tmp_path, p
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and recorder is None:
         time.sleep(0.5)
-        recorder = next((pid for pid in descendants(launcher.pid)
-                         if "uav_sim_node.recorder" in open(f"/proc/{pid}/cmdline").read().replace("\0", " ")), None)
+        recorder = next((pid for pid in descendants(launcher.pid) if node_role(pid) == "recorder"), None)
     assert recorder is not None
     # Kill it once it has flushed a few chunks (256 KiB each) to disk.
     deadline = time.monotonic() + 120
@@ -102,6 +115,6 @@ def test_killed_recorder_ends_the_run_and_its_recording_is_recovered(tmp_path, p
     assert "recovering" in stderr and "ended early" in stderr
     assert not [pid for pid in children if os.path.exists(f"/proc/{pid}") and "zombie" not in open(f"/proc/{pid}/status").read()]
     run_dir = only_run_dir(out)
-    assert read_metadata(run_dir)["uavswarm.recovered"]["messages"].isdigit()
+    assert int(read_metadata(run_dir)["uavswarm.recovered"]["messages"]) > 0
     with AnyReader([run_dir]) as reader:
         assert sum(1 for c, _t, _raw in reader.messages() if c.topic == "/uav1/state") > 10

@@ -38,6 +38,9 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$scenario" ] || { echo "swarm.sh: --scenario FILE is required" >&2; exit 2; }
 case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expected lockstep or realtime" >&2; exit 2 ;; esac
+for option in "grace:$grace" "timeout:${timeout:-0}"; do
+  case "${option#*:}" in ''|*[!0-9]*) echo "swarm.sh: --${option%%:*} '${option#*:}': expected a whole number of seconds" >&2; exit 2 ;; esac
+done
 
 overrides=()
 [ -n "$aircraft" ] && overrides+=(--aircraft "$aircraft")
@@ -121,12 +124,14 @@ while [ $interrupted -eq 0 ]; do
   sleep 0.2
 done
 
-failed=0 left_running=0
+failed=0 left_running=0 infrastructure_failed=0
 for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left_running=$((left_running + 1)); done
-for pid in "${aircraft_pids[@]}"; do
+for pid in "${pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
     wait "$pid"; rc=$?
-    [ $rc -ne 0 ] && failed=$((failed + 1))
+    if [ $rc -ne 0 ]; then
+      case " ${aircraft_pids[*]} " in *" $pid "*) failed=$((failed + 1)) ;; *) infrastructure_failed=1 ;; esac
+    fi
   fi
 done
 stop_all
@@ -145,8 +150,9 @@ if ! "$PY" -m uav_sim_node.cli stats "$run_dir"; then
   exit 1
 fi
 [ $interrupted -eq 1 ] && exit 130
-if [ $failed -gt 0 ] || [ $timed_out -eq 1 ] || [ $left_running -gt 0 ]; then
+if [ $failed -gt 0 ] || [ $infrastructure_failed -eq 1 ] || [ $timed_out -eq 1 ] || [ $left_running -gt 0 ]; then
   [ $failed -gt 0 ] && echo "swarm.sh: $failed aircraft process(es) failed (see $run_dir/logs/)" >&2
+  [ $infrastructure_failed -eq 1 ] && echo "swarm.sh: the recorder or the clock failed (see $run_dir/logs/)" >&2
   exit 1
 fi
 exit 0

@@ -5,7 +5,7 @@
 Nodes (namespace /uavK): `plant` publishes `state` and listens to `/lockstep/tick`; `onboard`
 publishes `cmd` and `diagnostics`; `event_comm` publishes `broadcast` and `ack` and listens to
 the in-neighbours' `broadcast`. They only move messages: the step itself is the
-ROS-free `OnboardStack`, the same object the in-process runner drives.
+`OnboardStack` (the ROS-free agent step as messages), the same object the in-process runner drives.
 
 Lockstep: on tick k (once the in-neighbour broadcasts of steps ≤ k−1 are here, see
 `lockstep.LockstepInbox`) the aircraft steps and acknowledges; a tick past the last step ends it.
@@ -23,7 +23,7 @@ import numpy as np
 
 from .agent import build_agent
 from .lockstep import LockstepInbox, parse_tick
-from .onboard import OnboardStack
+from .ros.onboard import OnboardStack
 from .ros import wire
 from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
 from .scenario import Scenario, ScenarioError, load

@@ -48,7 +48,7 @@ def cmd_roster(args) -> int:
 
 
 def cmd_sim(args) -> int:
-    from .insim import run_inprocess
+    from .ros.insim import run_inprocess
     from .stats import format_stats, run_stats
 
     scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)

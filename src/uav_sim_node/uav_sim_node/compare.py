@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .stats import run_stats
+from .stats import finite_or_none, run_stats
 
 
 def compare(runs: list) -> dict:
@@ -50,7 +50,7 @@ def format_table(result: dict) -> str:
 
 def to_json(result: dict) -> str:
     rows_only = {"baseline": result["baseline"], "rows": result["rows"]}
-    return json.dumps(rows_only, indent=2, default=lambda v: None)
+    return json.dumps(finite_or_none(rows_only), indent=2, allow_nan=False)
 
 
 def plot_triggers(result: dict, out_dir: Path) -> list[Path]:

@@ -9,6 +9,7 @@ whose owner is gone is stale and taken over. Ids 20..219 are used (Fast DDS allo
 from __future__ import annotations
 
 import argparse
+import fcntl
 import os
 import random
 import shutil
@@ -17,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-FIRST_ID, COUNT = 20, 200
+FIRST_ID, COUNT = 20, 82
 ORPHAN_AGE_S = 60.0
 
 
@@ -36,8 +37,8 @@ def _alive(pid: int) -> bool:
 
 
 def _held(path: Path) -> bool:
-    """A claim is held while its owner lives; one without an owner file is being made, unless
-    it is older than ORPHAN_AGE_S (its maker died between mkdir and writing the owner)."""
+    """A claim is held while its owner lives; one without an owner file is held unless it is
+    older than ORPHAN_AGE_S (its maker died between mkdir and writing the owner)."""
     try:
         return _alive(int((path / "owner").read_text()))
     except (OSError, ValueError):
@@ -48,22 +49,20 @@ def _held(path: Path) -> bool:
 
 
 def claim(owner_pid: int) -> int:
-    start = random.randrange(COUNT)
-    for offset in range(COUNT):
-        domain_id = FIRST_ID + (start + offset) % COUNT
-        path = _claim_dir(domain_id)
-        try:
+    """Claims are made under one exclusive lock, so two runs never both take a stale claim."""
+    with open(Path(tempfile.gettempdir()) / "uavswarm-domains.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        start = random.randrange(COUNT)
+        for offset in range(COUNT):
+            domain_id = FIRST_ID + (start + offset) % COUNT
+            path = _claim_dir(domain_id)
+            if path.exists():
+                if _held(path):
+                    continue
+                shutil.rmtree(path, ignore_errors=True)
             path.mkdir()
-        except FileExistsError:
-            if _held(path):
-                continue
-            shutil.rmtree(path, ignore_errors=True)
-            try:
-                path.mkdir()
-            except FileExistsError:
-                continue
-        (path / "owner").write_text(str(owner_pid))
-        return domain_id
+            (path / "owner").write_text(str(owner_pid))
+            return domain_id
     raise RuntimeError(f"no free ROS_DOMAIN_ID among {FIRST_ID}..{FIRST_ID + COUNT - 1}")
 
 

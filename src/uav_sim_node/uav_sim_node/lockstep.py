@@ -1,8 +1,9 @@
 """The lockstep protocol's bookkeeping, free of ROS (DESIGN.md, "Time").
 
 Each aircraft acknowledges step k with n_j(k), the number of broadcasts it has sent up to and
-including step k. The clock publishes tick k only after every aircraft and the recorder
-acknowledged step k−1, and the tick carries every n_j(k−1) in roster order. DDS orders
+including step k. The clock publishes tick k only after every aircraft acknowledged step k−1
+(and the recorder is at most a bounded window behind, see `clock.py`), and the tick carries
+every n_j(k−1) in roster order. DDS orders
 messages per writer but not across writers, so a tick can overtake a neighbour's broadcast,
 and a fast neighbour's broadcast of step k can arrive before this aircraft computes step k.
 Hence, at tick k, an aircraft

@@ -180,7 +180,10 @@ class KinematicPlant:
     The altitude hold is first order in its demand, z_c → climb rate, and the climb rate follows
     with its own short lag τ_climb, so that the vertical speed is a state the aircraft can report.
     State (x, y, z, χ, V, h'); command (χ_c rad, V_c m/s, z_c m). `wind` is a ground-velocity
-    disturbance (m/s): the kinematic model has no force balance to put an acceleration in.
+    disturbance (m/s): the kinematic model has no force balance to put an acceleration in, so a
+    scenario's disturbance amplitudes are read as wind speeds for it. `kinematics` reports the
+    air-relative velocity (the state has no time to evaluate the wind at): with wind, positions
+    are ground truth but the reported velocity is not.
     """
 
     tau_course_s: float

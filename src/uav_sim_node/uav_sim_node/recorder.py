@@ -5,10 +5,11 @@
 
 Subscriptions are raw: the CDR bytes go straight into the MCAP. Log times are the recorder's
 clock: simulated time in lockstep (the header stamp a message carries, or its step), wall time in
-real time. In lockstep it acknowledges step k on /recorder/ack once it holds every message of
-step k (`lockstep.RecorderLedger`), so the clock never outruns the recording. It stops at the
-clock's end tick (lockstep), once every aircraft reported its last step (real time), or on
-SIGINT/SIGTERM; in every case the file is closed cleanly.
+real time (the formation markers are logged at the run's start in both). In lockstep it
+acknowledges step k on /recorder/ack once it holds every message of step k
+(`lockstep.RecorderLedger`); the clock lets it lag by a bounded window (`clock.py`). It stops
+once it holds the last step (lockstep), once every aircraft's last state and diagnostics are in
+(real time), or on SIGINT/SIGTERM; in every case the file is closed cleanly.
 """
 from __future__ import annotations
 
@@ -18,9 +19,9 @@ import sys
 import time
 from pathlib import Path
 
-from .insim import recorded_topics, run_facts
+from .ros.insim import run_facts, run_topics
 from .lockstep import RecorderLedger, parse_tick
-from .onboard import DIAGNOSTICS_PERIOD_S
+from .ros.onboard import DIAGNOSTICS_PERIOD_S
 from .recording import RecordingError, RunWriter
 from .ros import wire
 from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
@@ -63,17 +64,20 @@ class Progress:
 class Recorder:
     def __init__(self, scenario, mode: str, run_dir: Path, executor, node, progress: Progress, domain_id: str):
         self.scenario, self.mode, self.executor = scenario, mode, executor
-        self.topics = recorded_topics(scenario)
+        self.topics = run_topics(scenario)
         self.writer = RunWriter(run_dir, scenario.source, run_facts(scenario, mode, ros_domain_id=domain_id), self.topics)
-        self.writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))
+        if mode == "lockstep":
+            self.write_markers(0)
         self.progress = progress
+        self.sim_s = 0.0  # the latest simulated time recorded
+        self.cpu_start = time.process_time()
         diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / scenario.step_s))
         self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.final_step)
         self.next_ack = 0
         self.wall_first: float | None = None
         self.wall_last = 0.0
         self.finished_aircraft: set[str] = set()
-        self.done = False
+        self.done = False  # lockstep: the last step is acknowledged
         self.subscriptions = []
         for topic, type_name in self.topics.items():
             if topic in ("/swarm/markers", "/clock", "/swarm/start") or (mode == "realtime" and topic == "/lockstep/tick"):
@@ -88,9 +92,13 @@ class Recorder:
             self.subscriptions += [node.create_subscription(wire.UInt64MultiArray, f"/{a}/ack", lambda m, a=a: self.on_ready(a, m), SWARM_QOS)
                                    for a in scenario.ids]
 
+    def write_markers(self, log_time_ns: int) -> None:
+        self.writer.write("/swarm/markers", log_time_ns, wire.serialize_message(wire.formation_markers(self.scenario)))
+
     def on_message(self, topic: str, type_name: str, data: bytes) -> None:
         now = time.monotonic()
-        self.wall_first = now if self.wall_first is None else self.wall_first
+        if self.wall_first is None:
+            self.wall_first, self.cpu_start = now, time.process_time()  # discovery is not recording
         self.wall_last = now
         if self.mode == "realtime":
             self.writer.write(topic, time.time_ns(), data)
@@ -115,6 +123,7 @@ class Recorder:
         t_ns = wire.nanoseconds_of(wire.stamp_of(t_s))
         self.writer.write("/lockstep/tick", t_ns, data)
         self.writer.write("/clock", t_ns, wire.serialize_message(wire.clock_message(t_s)))
+        self.sim_s = t_s
         self.progress.update(t_s)
 
     def acknowledge(self) -> None:
@@ -129,10 +138,17 @@ class Recorder:
         for status in msg.status:
             if status.name.endswith("/timing"):
                 step = int({kv.key: kv.value for kv in status.values}["step"])
-                self.progress.update(step * self.scenario.step_s)
+                self.sim_s = max(self.sim_s, step * self.scenario.step_s)
+                self.progress.update(self.sim_s)
                 if step >= self.scenario.final_step:
                     self.finished_aircraft.add(topic.split("/")[1])
-        self.done = len(self.finished_aircraft) == len(self.scenario.ids)
+
+    def realtime_complete(self) -> bool:
+        """Every aircraft's final diagnostics and all its states: they come from different
+        writers, which DDS does not order, so the one does not imply the other."""
+        states = self.writer.counts
+        return (len(self.finished_aircraft) == len(self.scenario.ids)
+                and all(states[f"/{a}/state"] >= self.scenario.final_step + 1 for a in self.scenario.ids))
 
     def on_ready(self, aircraft: str, msg) -> None:
         if msg.data[0] == READY_STEP:
@@ -146,7 +162,9 @@ class Recorder:
             raise TimeoutError(f"recorder: aircraft not ready within {timeout_s} s: {', '.join(missing)}")
         start = wire.start_message(time.time() + START_DELAY_S)
         self.start_publisher.publish(start)
-        self.writer.write("/swarm/start", wire.nanoseconds_of(start.stamp), wire.serialize_message(start))
+        start_ns = wire.nanoseconds_of(start.stamp)
+        self.writer.write("/swarm/start", start_ns, wire.serialize_message(start))
+        self.write_markers(start_ns)
 
     def announce_ready(self) -> None:
         if self.next_ack == 0 and self.ack_publisher is not None:
@@ -163,17 +181,18 @@ class Recorder:
             self.announce_ready()
         else:
             self.start_realtime(discovery_timeout_s)
-        spin_until(self.executor, lambda: self.done, None if self.mode == "lockstep" else realtime_timeout_s)
+        done = (lambda: self.done) if self.mode == "lockstep" else self.realtime_complete
+        spin_until(self.executor, done, None if self.mode == "lockstep" else realtime_timeout_s)
         if self.ack_publisher is not None:
             announcer.cancel()
             flush([self.ack_publisher])
 
     def close(self, interrupted: bool) -> Path:
         wall = (self.wall_last - self.wall_first) if self.wall_first is not None else 0.0
-        sim = self.scenario.duration_s
         self.writer.add_facts("uavswarm.result", {"wall_time_s": repr(wall), "interrupted": str(interrupted).lower(),
-                                                   "recorder_cpu_s": repr(time.process_time()),
-                                                   "real_time_factor": repr(sim / wall) if wall > 0 else "nan"})
+                                                   "simulated_s": repr(self.sim_s),
+                                                   "recorder_cpu_s": repr(time.process_time() - self.cpu_start),
+                                                   "real_time_factor": repr(self.sim_s / wall) if wall > 0 else "nan"})
         self.progress.close()
         return self.writer.close()
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Iterator
 
 import yaml
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType, Writer
@@ -83,6 +84,16 @@ def msgdef_text(type_name: str) -> str:
     return "\n".join(parts) + "\n"
 
 
+CHUNK_BYTES = 256 * 1024
+"""Small chunks: what a killed recorder loses is at most the chunk it was filling."""
+
+
+def start_writer(stream, library: str) -> Writer:
+    writer = Writer(stream, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+    writer.start(profile=Profile.ROS2, library=library)
+    return writer
+
+
 class RunWriter:
     """Writes one run. `write(topic, log_time_ns, cdr)` for every message; `close()` at the end."""
 
@@ -94,8 +105,7 @@ class RunWriter:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.run_dir / f"{self.run_dir.name}_0.mcap"
         self._file = open(self.mcap_path, "wb")
-        self._writer = Writer(self._file, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
-        self._writer.start(profile=Profile.ROS2, library="uavswarm")
+        self._writer = start_writer(self._file, "uavswarm")
         self._writer.add_metadata("rosbag2", {"ROS_DISTRO": ROS_DISTRO})
         self._writer.add_metadata("uavswarm", {k: str(v) for k, v in facts.items()})
         now = time.time_ns()
@@ -172,20 +182,20 @@ def recover(run: str | Path) -> Path:
     What the recorder had flushed to disk is kept; only the unflushed tail of the last chunk is
     lost. Returns the run directory.
     """
-    from mcap.exceptions import McapError
     from mcap.records import Attachment, Channel, Message, Metadata, Schema
     from mcap.stream_reader import StreamReader
 
     damaged = mcap_path_of(run)
     run_dir = damaged.parent
     kept = damaged.with_name(damaged.name + ".incomplete")
-    damaged.replace(kept)
+    if kept.exists():
+        raise RecordingError(f"{kept} exists: an earlier recovery was interrupted; move it back to {damaged.name} to retry")
+    partial = damaged.with_name(damaged.name + ".recovering")
     schemas, channels = {}, {}
     counts: Counter[str] = Counter()
     first_ns, last_ns = None, 0
-    with open(kept, "rb") as src, open(damaged, "wb") as dst:
-        writer = Writer(dst, chunk_size=256 * 1024, compression=CompressionType.ZSTD)
-        writer.start(profile=Profile.ROS2, library="uavswarm (recovered)")
+    with open(damaged, "rb") as src, open(partial, "wb") as dst:
+        writer = start_writer(dst, "uavswarm (recovered)")
         try:
             for record in StreamReader(src).records:
                 if isinstance(record, Schema) and record.id not in schemas:
@@ -202,10 +212,12 @@ def recover(run: str | Path) -> Path:
                     writer.add_attachment(record.create_time, record.log_time, record.name, record.media_type, record.data)
                 elif isinstance(record, Metadata):
                     writer.add_metadata(record.name, record.metadata)
-        except (McapError, EOFError, ValueError):
-            pass  # the unreadable tail: everything before it is kept
+        except Exception:  # noqa: BLE001 - whatever the torn tail raises (EOF, bad opcode, short struct), it ends the readable part
+            pass
         writer.add_metadata("uavswarm.recovered", {"from": kept.name, "messages": str(sum(counts.values()))})
         writer.finish()
+    damaged.replace(kept)
+    partial.replace(damaged)
     types = {channel.topic: schemas[channel.schema_id][0].name for channel, _ in channels.values()}
     write_bag_metadata(run_dir, damaged.name, types, counts, first_ns, last_ns)
     return run_dir
@@ -232,8 +244,13 @@ def read_raw(run: str | Path) -> Iterator[tuple[str, str, int, bytes]]:
 
 
 def read_metadata(run: str | Path) -> dict[str, dict[str, str]]:
-    with open(mcap_path_of(run), "rb") as f:
-        return {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    path = mcap_path_of(run)
+    try:
+        with open(path, "rb") as f:
+            return {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    except McapError as err:
+        raise RecordingError(f"{path}: unreadable MCAP ({type(err).__name__}: {err}); "
+                             f"if its recorder was killed, `uavswarm recover` completes it") from None
 
 
 def read_attachment(run: str | Path, name: str) -> bytes:

@@ -18,7 +18,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from .agent import slot_reference
-from .recording import mcap_path_of, read_attachment, read_metadata
+from .recording import RecordingError, mcap_path_of, read_attachment, read_metadata
 from .scenario import resolve
 
 
@@ -106,6 +106,8 @@ def run_stats(run, with_events: bool = False) -> dict:
     """`with_events`: also the broadcast stamps per aircraft, under "events" (for plots)."""
     facts = read_metadata(run)
     run_facts = facts.get("uavswarm", {})
+    if "aircraft" not in run_facts or "duration_s" not in run_facts:
+        raise RecordingError(f"{mcap_path_of(run)}: not a uavswarm recording (no 'uavswarm' metadata record)")
     result = facts.get("uavswarm.result", {})
     ids = [a for a in run_facts.get("aircraft", "").split(",") if a]
     scenario = resolve(read_attachment(run, "scenario.yaml").decode(), aircraft=len(ids), duration_s=float(run_facts["duration_s"]),
@@ -192,5 +194,16 @@ def format_stats(s: dict) -> str:
     return "\n".join(lines)
 
 
+def finite_or_none(value):
+    """JSON has no inf or nan: they become null (json.dumps would write the non-standard Infinity)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite_or_none(v) for v in value]
+    return value
+
+
 def to_json(s: dict) -> str:
-    return json.dumps(s, indent=2, default=lambda v: None if isinstance(v, float) and not math.isfinite(v) else v)
+    return json.dumps(finite_or_none(s), indent=2, allow_nan=False)

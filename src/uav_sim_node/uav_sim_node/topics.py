@@ -1,9 +1,10 @@
 """Every topic of a run, in one table: name, type, publisher, subscribers, meaning.
 
 The README's topic table is this table (`uavswarm topics` prints it). All topics use one QoS
-profile, `SWARM_QOS` in `ros/runtime.py`: RELIABLE, VOLATILE, KEEP_LAST(100). Lockstep keeps at most
-two steps in flight per writer, so depth 100 never drops; per-aircraft topics avoid keyless
-topics shared by many writers.
+profile, `SWARM_QOS` in `ros/runtime.py`: RELIABLE, VOLATILE, KEEP_LAST(100). A writer sends at
+most one message per topic per step and lockstep lets the slowest reader (the recorder) lag by at
+most 11 steps, so depth 100 never drops; per-aircraft topics avoid keyless topics shared by many
+writers.
 """
 from __future__ import annotations
 
@@ -17,7 +18,6 @@ class Topic:
     publisher: str
     subscribers: str
     meaning: str
-    communication: bool = False  # True: counts as inter-aircraft communication
 
 
 def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
@@ -31,7 +31,7 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
               "kinematic x = course command (rad from north), y = airspeed command (m/s), z = altitude command (m)"),
         Topic(f"{ns}/broadcast", "nav_msgs/msg/Odometry", "event gate", "out-neighbours, recorder",
               "shared state, sent only when the trigger fires; the n-th message of a sender is its broadcast n; "
-              "orientation points along the velocity (roll 0), twist = velocity in that frame", communication=True),
+              "orientation points along the velocity (roll 0), twist = velocity in that frame"),
         Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock (lockstep), recorder (real time)",
               "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, 0] announces readiness "
               "(to the recorder in real-time mode); not recorded (the next tick carries its count)"),
@@ -52,8 +52,8 @@ def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
         Topic("/swarm/start", "std_msgs/msg/Header", "recorder", "aircraft",
               "real-time mode: stamp = the wall-clock time (system clock) at which every aircraft takes step 0, "
               "sent once all announced readiness on their ack topic"),
-        Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "viewers",
-              "the formation orbit and aircraft slots, for Foxglove, written once at the start"),
+        Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "the recording (not published)",
+              "the formation orbit and aircraft slots, for Foxglove, written once at the start of the run"),
         *(t for a in aircraft_ids for t in aircraft_topics(a)),
     )
 

@@ -12,11 +12,12 @@ import math
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped
+from geometry_msgs.msg import Point, Vector3Stamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header, UInt64MultiArray
+from visualization_msgs.msg import Marker, MarkerArray
 
 from event_comm import BroadcastReport
 
@@ -141,15 +142,9 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
-__all__ = ["serialize_message", "deserialize_message", "stamp_of", "seconds_of", "nanoseconds_of", "state_message",
-           "broadcast_message", "report_from_broadcast", "command_message", "ack_message", "clock_message",
-           "diagnostics_message", "message_class", "position", "world_velocity"]
 
-
-def formation_markers(scenario) -> "MarkerArray":
+def formation_markers(scenario) -> MarkerArray:
     """The orbit as a LINE_STRIP and each slot's start as a SPHERE, in the world frame."""
-    from visualization_msgs.msg import Marker, MarkerArray
-    from geometry_msgs.msg import Point
 
     orbit = scenario.orbit
     cx, cy, cz = orbit.center_m

@@ -7,21 +7,20 @@ The recording has the distributed runner's layout, with log times in simulated t
 """
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Callable, Optional
 
-from .agent import build_agent
-from .lockstep import tick_data
+from ..agent import build_agent
+from ..lockstep import tick_data
+from ..recording import RunWriter
+from ..scenario import Scenario
+from ..topics import swarm_topics
+from . import wire
 from .onboard import OnboardStack
-from .recording import RunWriter
-from .ros import wire
-from .scenario import Scenario
-from .topics import swarm_topics
 
 
-def recorded_topics(scenario: Scenario) -> dict[str, str]:
+def run_topics(scenario: Scenario) -> dict[str, str]:
     """Acks are the clock's business only: the ticks carry what they say."""
     return {t.name: t.type for t in swarm_topics(scenario.ids) if not t.name.endswith("/ack")}
 
@@ -36,7 +35,7 @@ def run_inprocess(scenario: Scenario, run_dir: Path, progress: Optional[Callable
     stacks = [OnboardStack(build_agent(scenario, a), scenario.final_step) for a in scenario.ids]
     by_id = {s.id: s for s in stacks}
     out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
-    writer = RunWriter(run_dir, scenario.source, run_facts(scenario, "inprocess"), recorded_topics(scenario))
+    writer = RunWriter(run_dir, scenario.source, run_facts(scenario, "inprocess"), run_topics(scenario))
     wall_start = time.perf_counter()
     try:
         writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))

@@ -7,8 +7,8 @@ from typing import Optional
 
 from event_comm import BroadcastReport
 
-from .agent import AircraftAgent
-from .ros import wire
+from ..agent import AircraftAgent
+from . import wire
 
 DIAGNOSTICS_PERIOD_S = 1.0
 
