@@ -26,6 +26,9 @@ TIME_TOLERANCE_S = 1e-9
 class TriggerPolicy(Protocol):
     def should_send(self, t: float, position_m, velocity_mps, last_sent: Optional[BroadcastReport]) -> bool: ...
 
+    def state(self) -> dict[str, float]:
+        """The trigger's internal quantities at the last call, for diagnostics."""
+
 
 @dataclass
 class PeriodicTrigger:
@@ -39,6 +42,9 @@ class PeriodicTrigger:
 
     def should_send(self, t, position_m, velocity_mps, last_sent):
         return last_sent is None or t - last_sent.stamp_s >= self.period_s - TIME_TOLERANCE_S
+
+    def state(self) -> dict[str, float]:
+        return {}
 
 
 @dataclass(frozen=True)
@@ -100,6 +106,9 @@ class StaticTrigger:
         self.last_value = self.trigger_function(e_p, e_v, self.disturbance_estimate)
         return t - last_sent.stamp_s >= self.min_inter_event_s - TIME_TOLERANCE_S and self.last_value > self.threshold
 
+    def state(self) -> dict[str, float]:
+        return {"trigger_value": self.last_value, "threshold": self.threshold}
+
 
 @dataclass
 class DynamicTrigger:
@@ -152,3 +161,6 @@ class DynamicTrigger:
         self.advance(t, self.last_value)
         self.last_value = self.trigger_function(e_p, e_v, self.disturbance_estimate)
         return t - last_sent.stamp_s >= self.min_inter_event_s - TIME_TOLERANCE_S and self.last_value - self.u_adp > 0
+
+    def state(self) -> dict[str, float]:
+        return {"trigger_value": self.last_value, "u_adp": self.u_adp}
