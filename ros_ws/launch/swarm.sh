@@ -90,12 +90,15 @@ interrupted=0
 on_signal() { interrupted=1; }
 trap on_signal INT TERM
 
-# The recorder runs niced: the clock lets it lag by a bounded window, so it can yield the CPU
-# to the aircraft and the clock, whose round trip is the critical path of a lockstep step.
+# In lockstep the recorder runs niced: the clock lets it lag by a bounded window, so it can yield
+# the CPU to the aircraft and the clock, whose round trip is the critical path of a step. In real
+# time nothing bounds its lag, so it keeps its share.
+recorder_nice=0
+[ "$mode" = lockstep ] && recorder_nice=10
 if [ ${#progress[@]} -gt 0 ]; then
-  nice -n 10 "$PY" -m uav_sim_node.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${progress[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
+  nice -n $recorder_nice "$PY" -m uav_sim_node.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${progress[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
 else
-  nice -n 10 "$PY" -m uav_sim_node.recorder "${common[@]}" --mode "$mode" --out "$run_dir" >"$run_dir/logs/recorder.log" 2>&1 &
+  nice -n $recorder_nice "$PY" -m uav_sim_node.recorder "${common[@]}" --mode "$mode" --out "$run_dir" >"$run_dir/logs/recorder.log" 2>&1 &
 fi
 recorder_pid=$!
 pids+=("$recorder_pid")

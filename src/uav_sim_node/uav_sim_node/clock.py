@@ -24,7 +24,7 @@ RECORDER_WINDOW_STEPS = 10
 """How many steps the recorder may lag. Tick k+1 needs every aircraft's ack of step k but only
 the recorder's ack of step k − W: the recorder leaves the critical path of a step, and since
 each writer sends at most one message per topic per step, at most W + 1 messages per writer are
-unrecorded, far inside the KEEP_LAST(100) history, so the reliable readers lose nothing. The
+unrecorded, far inside the KEEP_LAST(500) history, so the reliable readers lose nothing. The
 recorder learns the last broadcast counts from the end tick and closes once it holds them all."""
 
 

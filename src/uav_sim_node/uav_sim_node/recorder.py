@@ -28,6 +28,7 @@ from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
 from .scenario import ScenarioError, load
 from .topics import READY_STEP
 
+REALTIME_SETTLE_S = 2.0
 START_DELAY_S = 0.5
 """Real time: how far ahead of the last readiness the common start lies, for the start message
 to reach every aircraft."""
@@ -77,6 +78,7 @@ class Recorder:
         self.wall_first: float | None = None
         self.wall_last = 0.0
         self.finished_aircraft: set[str] = set()
+        self.finished_at: float | None = None
         self.done = False  # lockstep: the last step is acknowledged
         self.subscriptions = []
         for topic, type_name in self.topics.items():
@@ -145,10 +147,15 @@ class Recorder:
 
     def realtime_complete(self) -> bool:
         """Every aircraft's final diagnostics and all its states: they come from different
-        writers, which DDS does not order, so the one does not imply the other."""
+        writers, which DDS does not order, so the one does not imply the other. A state that
+        never comes (lost in real time) holds the recorder up for REALTIME_SETTLE_S at most;
+        the loss shows in the statistics."""
+        if len(self.finished_aircraft) < len(self.scenario.ids):
+            return False
+        self.finished_at = self.finished_at or time.monotonic()
         states = self.writer.counts
-        return (len(self.finished_aircraft) == len(self.scenario.ids)
-                and all(states[f"/{a}/state"] >= self.scenario.final_step + 1 for a in self.scenario.ids))
+        return (all(states[f"/{a}/state"] >= self.scenario.final_step + 1 for a in self.scenario.ids)
+                or time.monotonic() - self.finished_at > REALTIME_SETTLE_S)
 
     def on_ready(self, aircraft: str, msg) -> None:
         if msg.data[0] == READY_STEP:

@@ -27,7 +27,7 @@ PRIMITIVE_TYPES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8"
                    "uint32", "int64", "uint64", "string", "wstring"}
 SEPARATOR = "=" * 80
 ROS_DISTRO = "jazzy"
-QOS_PROFILE_YAML = ("- history: 1\n  depth: 100\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 9223372036\n"
+QOS_PROFILE_YAML = ("- history: 1\n  depth: 500\n  reliability: 1\n  durability: 2\n  deadline:\n    sec: 9223372036\n"
                     "    nsec: 854775807\n  lifespan:\n    sec: 9223372036\n    nsec: 854775807\n  liveliness: 1\n"
                     "  liveliness_lease_duration:\n    sec: 9223372036\n    nsec: 854775807\n"
                     "  avoid_ros_namespace_conventions: false\n")

@@ -1,10 +1,10 @@
 """Every topic of a run, in one table: name, type, publisher, subscribers, meaning.
 
 The README's topic table is this table (`uavswarm topics` prints it). All topics use one QoS
-profile, `SWARM_QOS` in `ros/runtime.py`: RELIABLE, VOLATILE, KEEP_LAST(100). A writer sends at
+profile, `SWARM_QOS` in `ros/runtime.py`: RELIABLE, VOLATILE, KEEP_LAST(500). A writer sends at
 most one message per topic per step and lockstep lets the slowest reader (the recorder) lag by at
-most 11 steps, so depth 100 never drops; per-aircraft topics avoid keyless topics shared by many
-writers.
+most 11 steps, so lockstep never drops; in real time the depth is 10 s of 50 Hz messages of slack
+for a reader that falls behind. Per-aircraft topics avoid keyless topics shared by many writers.
 """
 from __future__ import annotations
 
