@@ -153,6 +153,7 @@ def run_stats(run, with_events: bool = False) -> dict:
         "interrupted": result.get("interrupted") == "true",
         "safety_distance_m": scenario.safety_distance_m,
         "broadcasts_total": sum(a["broadcasts"] for a in aircraft.values()),
+        "broadcasts_if_periodic": len(ids) * scenario.final_step,
         "delivery_ratio": _delivery(aircraft),
         "infrastructure_messages": sum(infrastructure.values()),
         **separation(tracks, scenario.safety_distance_m),
@@ -169,6 +170,11 @@ def _delivery(aircraft: dict) -> float | None:
     return sum(v["neighbour_broadcasts_received"] for v in counted) / expected if expected else None
 
 
+def _reduction(s: dict) -> str:
+    periodic = s["broadcasts_if_periodic"]
+    return f"{100.0 * (1.0 - s['broadcasts_total'] / periodic):.1f} % fewer" if periodic else "-"
+
+
 def _fmt(value, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
@@ -182,7 +188,8 @@ def format_stats(s: dict) -> str:
         + ("   (interrupted)" if s["interrupted"] else ""),
         f"separation    min {s['min_separation_m']:.2f} m ({s['min_separation_pair']} at t = {_fmt(s['min_separation_t_s'], '.2f')} s); "
         f"safety distance {s['safety_distance_m']:g} m; collisions {s['collisions']}",
-        f"messages      broadcasts {s['broadcasts_total']}, infrastructure {s['infrastructure_messages']} (ticks, start), "
+        f"messages      broadcasts {s['broadcasts_total']} ({_reduction(s)} against {s['broadcasts_if_periodic']} if sent every step), "
+        f"infrastructure {s['infrastructure_messages']} (ticks, start), "
         f"neighbour delivery {_fmt(s['delivery_ratio'] and 100 * s['delivery_ratio'], '.2f')} %",
         "",
         f"{'aircraft':<9}{'bcasts':>8}{'sent':>8}{'lost':>6}{'rate Hz':>9}{'iet min s':>11}{'iet med s':>11}{'track rms m':>13}{'final m':>9}{'misses':>8}",
