@@ -26,7 +26,7 @@ from .lockstep import LockstepInbox, parse_tick
 from .ros.onboard import OnboardStack
 from .ros import wire
 from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
-from .scenario import Scenario, ScenarioError, load
+from .scenario import Scenario, ScenarioError, add_arguments, from_arguments
 from .topics import READY_STEP
 
 TOPIC_OWNER = {"state": 0, "cmd": 1, "diagnostics": 1, "broadcast": 2, "ack": 2}
@@ -161,11 +161,8 @@ class AircraftProcess:
 
 def parse_args(argv=None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="python -m uav_sim_node.aircraft", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", required=True)
+    add_arguments(parser)
     parser.add_argument("--id", required=True, help="aircraft id, uavK")
-    parser.add_argument("--aircraft", type=int, help="roster size N (default: the scenario's list)")
-    parser.add_argument("--trigger", help="broadcast trigger policy (default: the scenario's)")
-    parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--discovery-timeout", type=float, default=60.0)
     return parser.parse_args(argv)
@@ -174,7 +171,7 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
-        scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
+        scenario = from_arguments(args)
         scenario.spec(args.id)
     except ScenarioError as err:
         print(f"{args.id}: invalid input: {err}", file=sys.stderr)

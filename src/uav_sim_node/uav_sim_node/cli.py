@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 from .recording import RecordingError
-from .scenario import ScenarioError, load
+from .scenario import ScenarioError, add_arguments, from_arguments
 
 EXIT_INVALID = 2
 
@@ -26,24 +26,14 @@ def run_name(scenario_name: str, mode: str) -> str:
     return f"{scenario_name}_{mode}_{time.strftime('%Y%m%d-%H%M%S')}"
 
 
-def _scenario_args(parser: argparse.ArgumentParser, positional: bool = False) -> None:
-    if positional:
-        parser.add_argument("scenario")
-    else:
-        parser.add_argument("--scenario", required=True)
-    parser.add_argument("--aircraft", type=int, help="roster size N")
-    parser.add_argument("--duration", type=float, help="simulated seconds")
-    parser.add_argument("--trigger", help="broadcast trigger policy: periodic, static or dynamic (default: the scenario's)")
-
-
 def cmd_validate(args) -> int:
-    scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
+    scenario = from_arguments(args)
     print(f"{args.scenario}: valid ({len(scenario.ids)} aircraft, {scenario.duration_s:g} s in steps of {scenario.step_s:g} s)")
     return 0
 
 
 def cmd_roster(args) -> int:
-    print("\n".join(load(args.scenario, args.aircraft, args.duration, args.trigger).ids))
+    print("\n".join(from_arguments(args).ids))
     return 0
 
 
@@ -51,7 +41,7 @@ def cmd_sim(args) -> int:
     from .ros.insim import run_inprocess
     from .stats import format_stats, run_stats
 
-    scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
+    scenario = from_arguments(args)
     run_dir = Path(args.out) / (args.name or run_name(scenario.name, "inprocess"))
     run_inprocess(scenario, run_dir)
     print(f"recording: {run_dir}")
@@ -102,13 +92,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="uavswarm", description="uavswarm: multi-process fixed-wing swarm stack")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("validate", help="check a scenario file")
-    _scenario_args(p, positional=True)
+    add_arguments(p, positional=True)
     p.set_defaults(func=cmd_validate)
     p = sub.add_parser("roster", help="print the aircraft ids of a scenario")
-    _scenario_args(p, positional=True)
+    add_arguments(p, positional=True)
     p.set_defaults(func=cmd_roster)
     p = sub.add_parser("sim", help="run a scenario in one process (no DDS)")
-    _scenario_args(p)
+    add_arguments(p)
     p.add_argument("--out", default="runs")
     p.add_argument("--name", help="run directory name (default: scenario_mode_time)")
     p.set_defaults(func=cmd_sim)

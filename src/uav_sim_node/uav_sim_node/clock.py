@@ -16,7 +16,7 @@ import time
 from .ros import wire
 from .lockstep import tick_data
 from .ros.runtime import SWARM_QOS, flush, ros_session, spin_until
-from .scenario import ScenarioError, load
+from .scenario import ScenarioError, add_arguments, from_arguments
 from .topics import READY_STEP
 
 RECORDER = "recorder"
@@ -84,14 +84,11 @@ class LockstepClock:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m uav_sim_node.clock", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", required=True)
-    parser.add_argument("--aircraft", type=int)
-    parser.add_argument("--trigger", help="broadcast trigger policy (default: the scenario's)")
-    parser.add_argument("--duration", type=float)
+    add_arguments(parser)
     parser.add_argument("--discovery-timeout", type=float, default=60.0)
     args = parser.parse_args(argv)
     try:
-        scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
+        scenario = from_arguments(args)
     except ScenarioError as err:
         print(f"clock: invalid input: {err}", file=sys.stderr)
         return 2

@@ -25,7 +25,7 @@ from .ros.onboard import DIAGNOSTICS_PERIOD_S
 from .recording import RecordingError, RunWriter
 from .ros import wire
 from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
-from .scenario import ScenarioError, load
+from .scenario import ScenarioError, add_arguments, from_arguments
 from .topics import READY_STEP
 
 REALTIME_SETTLE_S = 2.0
@@ -206,17 +206,14 @@ class Recorder:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m uav_sim_node.recorder", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--scenario", required=True)
+    add_arguments(parser)
     parser.add_argument("--out", required=True, help="run directory to create")
-    parser.add_argument("--aircraft", type=int)
-    parser.add_argument("--trigger", help="broadcast trigger policy (default: the scenario's)")
-    parser.add_argument("--duration", type=float)
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--progress", action="store_true", help="show simulated time and real-time factor on stderr")
     parser.add_argument("--discovery-timeout", type=float, default=60.0)
     args = parser.parse_args(argv)
     try:
-        scenario = load(args.scenario, args.aircraft, args.duration, args.trigger)
+        scenario = from_arguments(args)
     except ScenarioError as err:
         print(f"recorder: invalid input: {err}", file=sys.stderr)
         return 2

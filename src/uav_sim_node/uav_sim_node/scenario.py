@@ -416,3 +416,18 @@ def resolve(text: str, aircraft: int | None = None, duration_s: float | None = N
 
 def load(path: str | Path, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None) -> Scenario:
     return resolve(load_text(path), aircraft, duration_s, trigger)
+
+
+def add_arguments(parser, positional: bool = False) -> None:
+    """The scenario and its overrides, as every command and process of a run takes them."""
+    if positional:
+        parser.add_argument("scenario", help="scenario YAML file")
+    else:
+        parser.add_argument("--scenario", required=True, help="scenario YAML file")
+    parser.add_argument("--aircraft", type=int, help="roster size N (default: the scenario's list)")
+    parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    parser.add_argument("--trigger", help="broadcast trigger policy: periodic, static or dynamic (default: the scenario's)")
+
+
+def from_arguments(args) -> Scenario:
+    return load(args.scenario, args.aircraft, args.duration, args.trigger)
