@@ -56,17 +56,21 @@ def _section(raw: Any, key: str) -> dict:
     return raw
 
 
+def _key(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
 def _get(mapping: dict, key: str, path: str, default: Any = ...) -> Any:
     if key in mapping:
         return mapping[key]
     if default is ...:
-        raise ScenarioError(f"{path}.{key}" if path else key, None, "a value (the key is missing)")
+        raise ScenarioError(_key(path, key), None, "a value (the key is missing)")
     return default
 
 
 def _number(mapping, key, path, *, default=..., minimum=None, positive=False, integer=False) -> float:
     value = _get(mapping, key, path, default)
-    name = f"{path}.{key}" if path else key
+    name = _key(path, key)
     kind = "an integer" if integer else "a number"
     if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not isinstance(value, int)):
         raise ScenarioError(name, value, kind)
@@ -81,7 +85,7 @@ def _number(mapping, key, path, *, default=..., minimum=None, positive=False, in
 
 def _vector3(mapping, key, path, default=...) -> tuple[float, float, float]:
     value = _get(mapping, key, path, default)
-    name = f"{path}.{key}"
+    name = _key(path, key)
     if (not isinstance(value, (list, tuple)) or len(value) != 3
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)):
         raise ScenarioError(name, value, "a list of three finite numbers [x, y, z]")
@@ -91,14 +95,14 @@ def _vector3(mapping, key, path, default=...) -> tuple[float, float, float]:
 def _choice(mapping, key, path, choices, default=...) -> str:
     value = _get(mapping, key, path, default)
     if value not in choices:
-        raise ScenarioError(f"{path}.{key}", value, f"one of {', '.join(choices)}")
+        raise ScenarioError(_key(path, key), value, f"one of {', '.join(choices)}")
     return value
 
 
 def _no_unknown_keys(mapping: dict, allowed: set, path: str) -> None:
     for key in mapping:
         if key not in allowed:
-            raise ScenarioError(f"{path}.{key}" if path else str(key), mapping[key], f"no such key here (allowed: {', '.join(sorted(allowed))})")
+            raise ScenarioError(_key(path, str(key)), mapping[key], f"no such key here (allowed: {', '.join(sorted(allowed))})")
 
 
 # ----------------------------------------------------------------------------- resolved types
