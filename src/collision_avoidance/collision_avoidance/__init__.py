@@ -1,3 +1,20 @@
-"""Collision avoidance (ROS-free): APFfCM (paper 000), the standard APF baseline and the APF-CBF
-safety QP (paper 001 §3.2). The package exists so the workspace layout is complete; its
-algorithms arrive with the paper-001 controller issue."""
+"""Collision avoidance (ROS-free, numpy and OSQP only).
+
+- `potentials`: the log-type potential Φ of paper 001 §3.2 and the FIRAS potential of paper 000
+  eq. (2), with their gradients; `Spheres` (neighbours, obstacles) and `SafetyMargins` (ε_min, ε_max).
+- `safety_qp`: the APF-CBF reference correction of paper 001 §3.2 / Algorithm 1, one
+  `SafetyFilter` per aircraft around a warm-started OSQP problem (`VelocityQP`), and the
+  one-row closed form used as its test oracle.
+- `apf`: the plain APF baseline (`ApfFilter`) with the same `correct` call, for paper 001 Fig. 12-13.
+"""
+from .apf import ApfFilter
+from .potentials import (SafetyMargins, Spheres, firas_gradient, firas_potential, log_potential,
+                         log_potential_gradient)
+from .safety_qp import (BarrierSettings, FilterStatus, KinematicLimits, SafetyFilter, VelocityQP, barrier,
+                        barrier_gradient, closed_form_single_row, pair_barriers)
+
+__all__ = [
+    "ApfFilter", "BarrierSettings", "FilterStatus", "KinematicLimits", "SafetyFilter", "SafetyMargins", "Spheres",
+    "VelocityQP", "barrier", "barrier_gradient", "closed_form_single_row", "firas_gradient", "firas_potential",
+    "log_potential", "log_potential_gradient", "pair_barriers",
+]

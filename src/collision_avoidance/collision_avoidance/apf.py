@@ -1,0 +1,64 @@
+"""The plain artificial-potential-field baseline of paper 001's Fig. 12-13 (its refs [1], [2]).
+
+The repulsion of every neighbour and obstacle is added to the desired velocity and the sum is
+saturated:
+
+    v = sat(v_d − Σ_k ∇U_k),   U_k = ½ k (1/d_k − 1/d₀,k)²  for d_k ≤ d₀,k  (FIRAS, paper 000 eq. 2),
+
+with the influence distance d₀,k = r̄_k = ε_max (r_i + r_k), the same outer boundary as the
+APF-CBF potential, so that both methods start to react at the same distance. With the gain k in
+m⁴/s, U is a velocity potential (m²/s) and −∇U a velocity (m/s). Saturation is the speed box
+clipped into the acceleration box of `KinematicLimits.velocity_box`; the minimum airspeed is not
+enforced (plain APF has no notion of it). When the repulsion is zero (no body within its
+influence distance), v_d passes through unsaturated, as in the APF-CBF filter.
+`ApfFilter.correct` has the call of `SafetyFilter.correct`, so either can drive the guidance.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .potentials import SafetyMargins, Spheres, firas_gradient
+from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, finite_vector
+
+REPELLED = "repelled"
+
+
+class ApfFilter:
+    """Gradient repulsion added to the reference velocity, saturated (see the module docstring).
+
+    `status` counts steps and pass-throughs (its solve, fallback and barrier fields stay at
+    0, 0 and NaN: there is no QP and no barrier here).
+    """
+
+    def __init__(self, own_radius_m: float, limits: KinematicLimits, margins: SafetyMargins, gain_m4ps: float,
+                 initial_velocity_mps):
+        if not 0.0 < own_radius_m < np.inf:
+            raise ValueError(f"own_radius_m = {own_radius_m}: expected a positive radius (m)")
+        if not 0.0 < gain_m4ps < np.inf:
+            raise ValueError(f"gain_m4ps = {gain_m4ps}: expected a positive gain (m⁴/s)")
+        self.own_radius_m = own_radius_m
+        self.limits = limits
+        self.margins = margins
+        self.gain_m4ps = gain_m4ps
+        self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
+        self.status = FilterStatus()
+
+    def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres) -> np.ndarray:
+        """The repelled, saturated velocity (m/s) at `position_m` (m) for `desired_velocity_mps`."""
+        position = finite_vector(position_m, "position_m")
+        v_d = finite_vector(desired_velocity_mps, "desired_velocity_mps")
+        centres_m = np.concatenate((neighbours.centres_m, obstacles.centres_m))
+        _, influence_m = self.margins.shells(self.own_radius_m,
+                                             np.concatenate((neighbours.radii_m, obstacles.radii_m)))
+        repulsion_mps = -firas_gradient(position, centres_m, self.gain_m4ps, influence_m).sum(axis=0)
+        self.status.steps += 1
+        if not np.any(repulsion_mps):
+            self.status.pass_throughs += 1
+            return self._record(v_d, PASS_THROUGH)
+        lo, hi = self.limits.velocity_box(self.velocity_mps)
+        return self._record(np.clip(v_d + repulsion_mps, lo, hi), REPELLED)
+
+    def _record(self, velocity_mps: np.ndarray, outcome: str) -> np.ndarray:
+        self.status.last = outcome
+        self.velocity_mps = velocity_mps
+        return velocity_mps.copy()
