@@ -29,6 +29,8 @@ from .ros.runtime import SWARM_QOS, flush, matched, ros_session, spin_until
 from .scenario import Scenario, ScenarioError, add_arguments, from_arguments
 from .topics import READY_STEP
 
+REALTIME_LINGER_S = 0.5
+
 TOPIC_OWNER = {"state": 0, "cmd": 1, "diagnostics": 1, "broadcast": 2, "ack": 2}
 """Which of (plant, onboard, event_comm) publishes each of the aircraft's topics."""
 
@@ -126,7 +128,18 @@ class AircraftProcess:
             while (remaining := deadline - time.monotonic()) > 0:
                 self.executor.spin_once(timeout_sec=remaining)
             self.step_realtime(k)
+        self.publish_final_diagnostics()
         self.finished = True
+
+    def publish_final_diagnostics(self) -> None:
+        """Real time: the last diagnostics wait REALTIME_LINGER_S after the last step, so that the
+        neighbours' last broadcasts, late by a host stall, are counted as received."""
+        linger_end = time.monotonic() + REALTIME_LINGER_S
+        while (remaining := linger_end - time.monotonic()) > 0:
+            self.executor.spin_once(timeout_sec=remaining)
+        k = self.scenario.final_step
+        msg = wire.diagnostics_message(self.stack.agent.time_of(k), self.stack.diagnostics(k, self.timing()))
+        self.publishers[self.stack.topic("diagnostics")].publish(msg)
 
     def timing(self) -> dict:
         """Real-time health: deadline misses (a step starting over one period late), timer
@@ -140,8 +153,10 @@ class AircraftProcess:
         lateness = time.monotonic() - (self.wall_start + k * self.scenario.step_s)
         self.lateness_s.append(lateness)
         self.deadline_misses += lateness > self.scenario.step_s
+        last = k == self.scenario.final_step
         timing = self.timing() if self.stack.diagnostics_due(k) else None
-        self.publish([(t, m) for t, m in self.stack.step(k, timing) if not t.endswith("/ack")])
+        self.publish([(t, m) for t, m in self.stack.step(k, timing)
+                      if not t.endswith("/ack") and not (last and t.endswith("/diagnostics"))])
 
     # -- run ----------------------------------------------------------------------------------
     def run(self, discovery_timeout_s: float) -> None:
