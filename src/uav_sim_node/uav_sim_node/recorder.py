@@ -101,7 +101,8 @@ class Recorder:
         now = time.monotonic()
         if self.wall_first is None:
             self.wall_first, self.cpu_start = now, time.process_time()  # discovery is not recording
-        self.wall_last = now
+        if not topic.endswith("/diagnostics"):
+            self.wall_last = now  # real-time aircraft send their last diagnostics after a linger
         if self.mode == "realtime":
             self.writer.write(topic, time.time_ns(), data)
             if topic.endswith("/diagnostics"):
