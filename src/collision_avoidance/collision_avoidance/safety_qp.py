@@ -211,10 +211,14 @@ class VelocityQP:
         v_d = desired_velocity_mps
         if ((lo <= v_d) & (v_d <= hi)).all() and (normals @ v_d >= bounds).all():
             return v_d.copy(), REFERENCE_FEASIBLE
-        self._rows[3:3 + count] = normals
+        # Rows go in with unit normals: the same half-spaces, but OSQP (run unscaled) converges
+        # in few iterations whatever the barrier gradients' magnitude.
+        norms = np.linalg.norm(normals, axis=1) if count else np.zeros(0)
+        norms = np.where(norms > 0.0, norms, 1.0)
+        self._rows[3:3 + count] = normals / norms[:, None]
         self._rows[3 + count:] = 0.0
         self._lower[:3], self._upper[:3] = lo, hi
-        self._lower[3:3 + count] = bounds
+        self._lower[3:3 + count] = bounds / norms
         self._lower[3 + count:] = -np.inf
         self._solver.update(q=-v_d, Ax=self._rows.ravel(order="F"), l=self._lower, u=self._upper)
         result = self._solver.solve(raise_error=False)
