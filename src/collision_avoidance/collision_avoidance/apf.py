@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .potentials import SafetyMargins, Spheres, firas_gradient
-from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, finite_vector
+from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, finite_vector, positive_finite
 
 REPELLED = "repelled"
 
@@ -32,14 +32,10 @@ class ApfFilter:
 
     def __init__(self, own_radius_m: float, limits: KinematicLimits, margins: SafetyMargins, gain_m4ps: float,
                  initial_velocity_mps):
-        if not 0.0 < own_radius_m < np.inf:
-            raise ValueError(f"own_radius_m = {own_radius_m}: expected a positive radius (m)")
-        if not 0.0 < gain_m4ps < np.inf:
-            raise ValueError(f"gain_m4ps = {gain_m4ps}: expected a positive gain (m⁴/s)")
-        self.own_radius_m = own_radius_m
+        self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
         self.limits = limits
         self.margins = margins
-        self.gain_m4ps = gain_m4ps
+        self.gain_m4ps = positive_finite(gain_m4ps, "gain_m4ps", "a positive gain (m⁴/s)")
         self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
         self.status = FilterStatus()
 

@@ -237,9 +237,7 @@ class SafetyFilter:
 
     def __init__(self, own_radius_m: float, limits: KinematicLimits, settings: BarrierSettings, max_rows: int,
                  initial_velocity_mps):
-        if not 0.0 < own_radius_m < np.inf:
-            raise ValueError(f"own_radius_m = {own_radius_m}: expected a positive radius (m)")
-        self.own_radius_m = own_radius_m
+        self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
         self.limits = limits
         self.settings = settings
         self.max_rows = max_rows
@@ -310,6 +308,13 @@ class SafetyFilter:
         self.status.pass_throughs += outcome == PASS_THROUGH
         self.velocity_mps = velocity_mps
         return velocity_mps.copy()
+
+
+def positive_finite(value: float, name: str, expected: str) -> float:
+    """`value` if it is a finite number > 0, else ValueError naming `name` and what was `expected`."""
+    if not 0.0 < value < np.inf:
+        raise ValueError(f"{name} = {value}: expected {expected}")
+    return value
 
 
 def finite_vector(value, name: str) -> np.ndarray:
