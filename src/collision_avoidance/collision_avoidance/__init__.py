@@ -6,15 +6,17 @@
   `SafetyFilter` per aircraft around a warm-started OSQP problem (`VelocityQP`), and the
   one-row closed form used as its test oracle.
 - `apf`: the plain APF baseline (`ApfFilter`) with the same `correct` call, for paper 001 Fig. 12-13.
+- `correction`: Algorithm 1 around either filter: the corrected reference p_ref, v_ref, a_ref.
 """
 from .apf import ApfFilter
+from .correction import CorrectedReference, ReferenceCorrection
 from .potentials import (SafetyMargins, Spheres, firas_gradient, firas_potential, log_potential,
                          log_potential_gradient)
 from .safety_qp import (BarrierSettings, FilterStatus, KinematicLimits, SafetyFilter, VelocityQP, barrier,
                         barrier_gradient, closed_form_single_row, pair_barriers)
 
 __all__ = [
-    "ApfFilter", "BarrierSettings", "FilterStatus", "KinematicLimits", "SafetyFilter", "SafetyMargins", "Spheres",
+    "ApfFilter", "BarrierSettings", "CorrectedReference", "ReferenceCorrection", "FilterStatus", "KinematicLimits", "SafetyFilter", "SafetyMargins", "Spheres",
     "VelocityQP", "barrier", "barrier_gradient", "closed_form_single_row", "firas_gradient", "firas_potential",
     "log_potential", "log_potential_gradient", "pair_barriers",
 ]

@@ -5,7 +5,7 @@ saturated:
 
     v = sat(v_d − Σ_k ∇U_k),   U_k = ½ k (1/d_k − 1/d₀,k)²  for d_k ≤ d₀,k  (FIRAS, paper 000 eq. 2),
 
-with the influence distance d₀,k = r̄_k = ε_max (r_i + r_k), the same outer boundary as the
+with the influence distance d₀,k = r̄_k = ε_max (r_i + r_k) (obstacles with their own margins), the same outer boundary as the
 APF-CBF potential, so that both methods start to react at the same distance. With the gain k in
 m⁴/s, U is a velocity potential (m²/s) and −∇U a velocity (m/s). Saturation is the speed box
 clipped into the acceleration box of `KinematicLimits.velocity_box`; the minimum airspeed is not
@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .potentials import SafetyMargins, Spheres, firas_gradient
-from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, finite_vector, positive_finite
+from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, finite_vector, positive_finite, shells_of
 
 REPELLED = "repelled"
 
@@ -31,21 +31,25 @@ class ApfFilter:
     """
 
     def __init__(self, own_radius_m: float, limits: KinematicLimits, margins: SafetyMargins, gain_m4ps: float,
-                 initial_velocity_mps):
+                 initial_velocity_mps, obstacle_margins: SafetyMargins | None = None):
         self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
         self.limits = limits
         self.margins = margins
+        self.obstacle_margins = margins if obstacle_margins is None else obstacle_margins
         self.gain_m4ps = positive_finite(gain_m4ps, "gain_m4ps", "a positive gain (m⁴/s)")
         self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
         self.status = FilterStatus()
 
-    def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres) -> np.ndarray:
-        """The repelled, saturated velocity (m/s) at `position_m` (m) for `desired_velocity_mps`."""
+    def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres,
+                neighbour_shares=None) -> np.ndarray:
+        """The repelled, saturated velocity (m/s) at `position_m` (m) for `desired_velocity_mps`.
+
+        neighbour_shares is accepted for the call of `SafetyFilter.correct`: plain APF repels from
+        every body in full whoever else reacts, as the baseline does."""
         position = finite_vector(position_m, "position_m")
         v_d = finite_vector(desired_velocity_mps, "desired_velocity_mps")
         centres_m = np.concatenate((neighbours.centres_m, obstacles.centres_m))
-        _, influence_m = self.margins.shells(self.own_radius_m,
-                                             np.concatenate((neighbours.radii_m, obstacles.radii_m)))
+        _, influence_m = shells_of(self.own_radius_m, neighbours, obstacles, self.margins, self.obstacle_margins)
         repulsion_mps = -firas_gradient(position, centres_m, self.gain_m4ps, influence_m).sum(axis=0)
         self.status.steps += 1
         if not np.any(repulsion_mps):

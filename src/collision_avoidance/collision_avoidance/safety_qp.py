@@ -42,9 +42,14 @@ Interpretations (the OCR lost operators and signs):
   may hover) the row is left out; so it is while v_prev = 0.
 - If v_d already satisfies every row it is the minimiser, returned without a solve.
 - Fallback, when OSQP reports anything but "solved" (infeasible rows, iteration limit,
-  inaccurate): brake to v_min along the escape direction, the ascent direction of Σ_k h_k
-  (the direction of flight if that sum of gradients vanishes), clipped into the speed and
-  acceleration box. Counted in `FilterStatus`, never raised. The barrier condition is first
+  inaccurate): the relaxed QP, min ||v − v_d||² + ρσ² with the barrier rows relaxed by one
+  slack σ ≥ 0 within the box and above the minimum airspeed (`VelocityQP` with
+  `slack_weight`): the velocity the limits allow that comes closest to meeting the barrier rows. Only if OSQP fails
+  on that too: turn away at the flight speed, towards the part of the ascent direction of
+  Σ_k h_k across the direction of flight, as hard as the box allows (`_escape_velocity`).
+  Braking would be the answer for a vehicle that can stop; a fixed-wing cannot. Every fallback
+  is counted in `FilterStatus`, never raised.
+Counted in `FilterStatus`, never raised. The barrier condition is first
   order: it does not foresee the acceleration bound, so a fast approach with a small a_max·dt
   can leave no feasible velocity; this is where the fallback is met in practice.
 
@@ -67,6 +72,8 @@ REFERENCE_FEASIBLE = "reference feasible"
 PASS_THROUGH = "pass-through"
 FALLBACK = "fallback"
 TINY = np.finfo(float).tiny
+RELAXATION_WEIGHT = 1e4
+"""ρ of the relaxed QP, per (m/s)² of the largest row violation against the change of v."""
 MIN_GRADIENT_PER_M = 1e-12
 """Barrier rows are scaled by 1/max(||∇h||, this): a row without direction (a body at the
 aircraft's own position) keeps 0·v ≥ b, which OSQP reports infeasible when b > 0."""
@@ -141,14 +148,21 @@ class KinematicLimits:
 
 @dataclass(frozen=True)
 class BarrierSettings:
-    """margins: ε_min, ε_max. delta: δ in h = 1/(1 + ΣΦ) − δ, 0 < δ < 1; a pair may get as close
-    as Φ = 1/δ − 1. decay_rate_per_s: γ in α(h) = γh. neighbour_share: the part s of a pair's
-    barrier condition each aircraft takes on (½: both aircraft run this filter)."""
+    """margins: ε_min, ε_max of aircraft pairs; obstacle_margins: those of obstacles (paper 001
+    Table 2 lists r̄_ik, r̲_ik apart from r̄_ij, r̲_ij; default: the pairs'). delta: δ in
+    h = 1/(1 + ΣΦ) − δ, 0 < δ < 1; a pair may get as close as Φ = 1/δ − 1. decay_rate_per_s: γ in
+    α(h) = γh. neighbour_share: the part s of a pair's barrier condition each aircraft takes on
+    (½: both aircraft run this filter)."""
 
     margins: SafetyMargins
     delta: float = 0.1
     decay_rate_per_s: float = 1.0
     neighbour_share: float = 0.5
+    obstacle_margins: Optional[SafetyMargins] = None
+
+    @property
+    def margins_of_obstacles(self) -> SafetyMargins:
+        return self.margins if self.obstacle_margins is None else self.obstacle_margins
 
     def __post_init__(self):
         if not 0.0 < self.delta < 1.0:
@@ -177,34 +191,47 @@ class FilterStatus:
 class VelocityQP:
     """min ||v − v_d||²  s.t.  lo ≤ v ≤ hi (per axis),  n_k·v ≥ b_k for k < max_rows, in OSQP.
 
-    Set up once with 3 + max_rows rows and a dense pattern; each solve writes the rows in use,
-    leaves the rest as 0·v ≥ −∞ and calls `update` (warm-started from the previous solution when
-    `warm_start`). Polishing makes the solution exact on its active set; when it cannot find that
-    set (a row violated by v_d by less than about 1e-6, where OSQP also prints "Polishing not
-    needed" to stdout), the tolerances of 1e-8 keep the ADMM solution within about 1e-6 m/s.
-    No data scaling: P = I and unit-normal rows are scaled already, and re-scaling on every
-    update costs time (a third of the solve at 49 rows).
+    Set up once with a dense pattern; each solve writes the rows in use, leaves the rest as
+    0·v ≥ −∞ and calls `update` (warm-started from the previous solution when `warm_start`).
+    Polishing makes the solution exact on its active set; when it cannot find that set (a row
+    violated by v_d by less than about 1e-6, where OSQP also prints "Polishing not needed" to
+    stdout), the tolerances of 1e-8 keep the ADMM solution within about 1e-6 m/s. No data
+    scaling: P = I and unit-normal rows are scaled already, and re-scaling on every update costs
+    time (a third of the solve at 49 rows).
+
+    With `slack_weight` ρ the rows are relaxed by one slack σ ≥ 0 (m/s): min ||v − v_d||² + ρσ²
+    s.t. the box and n_k·v + σ ≥ b_k. That problem is always feasible (the box is never empty):
+    its solution is the velocity within the box that comes closest to meeting every row, the
+    largest violation weighed by ρ against the change of v. Rows passed as `hard_rows` keep no
+    slack (the relaxed problem is then feasible only if they and the box meet).
     """
 
     SETTINGS = dict(verbose=False, eps_abs=1e-8, eps_rel=1e-8, polishing=True, scaling=0, max_iter=4000)
 
-    def __init__(self, max_rows: int, warm_start: bool = True):
+    def __init__(self, max_rows: int, warm_start: bool = True, slack_weight: Optional[float] = None):
         if max_rows < 0:
             raise ValueError(f"max_rows = {max_rows}: expected a number ≥ 0")
         self.max_rows = max_rows
-        self._rows = np.zeros((3 + max_rows, 3), order="F")
-        self._rows[:3] = np.eye(3)
-        self._lower = np.full(3 + max_rows, -np.inf)
-        self._upper = np.full(3 + max_rows, np.inf)
+        self._slack = int(slack_weight is not None)
+        self._first_row = 3 + self._slack  # the box, then σ ≥ 0 when relaxed
+        unknowns = 3 + self._slack
+        self._rows = np.zeros((self._first_row + max_rows, unknowns), order="F")
+        self._rows[:unknowns] = np.eye(unknowns)
+        self._rows[self._first_row:, 3:] = 1.0
+        self._lower = np.full(self._first_row + max_rows, -np.inf)
+        self._upper = np.full(self._first_row + max_rows, np.inf)
+        self._lower[3:self._first_row] = 0.0
         pattern = sparse.csc_matrix(np.ones_like(self._rows))
         pattern.data[:] = self._rows.ravel(order="F")
+        self._q = np.zeros(unknowns)
+        cost = sparse.diags([1.0, 1.0, 1.0] + ([slack_weight] if self._slack else []), format="csc")
         self._solver = osqp.OSQP()
-        self._solver.setup(sparse.identity(3, format="csc"), np.zeros(3), pattern, self._lower, self._upper,
-                           warm_starting=warm_start, **self.SETTINGS)
+        self._solver.setup(cost, self._q, pattern, self._lower, self._upper, warm_starting=warm_start, **self.SETTINGS)
 
     def solve(self, desired_velocity_mps: np.ndarray, lo: np.ndarray, hi: np.ndarray, normals: np.ndarray,
-              bounds: np.ndarray) -> tuple[Optional[np.ndarray], str]:
-        """(v, "solved" or "reference feasible"), or (None, OSQP's status) without a solution."""
+              bounds: np.ndarray, hard_rows: int = 0) -> tuple[Optional[np.ndarray], str]:
+        """(v, "solved" or "reference feasible"), or (None, OSQP's status) without a solution.
+        Relaxed, the last `hard_rows` rows keep no slack."""
         count = len(bounds)
         if count > self.max_rows:
             raise ValueError(f"{count} rows for a QP set up with max_rows = {self.max_rows}")
@@ -215,16 +242,21 @@ class VelocityQP:
         # in few iterations whatever the barrier gradients' magnitude.
         norms = np.linalg.norm(normals, axis=1) if count else np.zeros(0)
         norms = np.where(norms > 0.0, norms, 1.0)
-        self._rows[3:3 + count] = normals / norms[:, None]
-        self._rows[3 + count:] = 0.0
+        first, last = self._first_row, self._first_row + count
+        self._rows[first:last, :3] = normals / norms[:, None]
+        self._rows[last:, :3] = 0.0
+        if self._slack:
+            self._rows[first:last - hard_rows, 3] = 1.0
+            self._rows[last - hard_rows:, 3] = 0.0
         self._lower[:3], self._upper[:3] = lo, hi
-        self._lower[3:3 + count] = bounds / norms
-        self._lower[3 + count:] = -np.inf
-        self._solver.update(q=-v_d, Ax=self._rows.ravel(order="F"), l=self._lower, u=self._upper)
+        self._lower[first:last] = bounds / norms
+        self._lower[last:] = -np.inf
+        self._q[:3] = -v_d
+        self._solver.update(q=self._q, Ax=self._rows.ravel(order="F"), l=self._lower, u=self._upper)
         result = self._solver.solve(raise_error=False)
         if result.info.status_val != osqp.SolverStatus.OSQP_SOLVED:
             return None, result.info.status
-        return result.x, SOLVED
+        return result.x[:3], SOLVED
 
 
 class SafetyFilter:
@@ -244,15 +276,20 @@ class SafetyFilter:
         self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
         self.status = FilterStatus(barrier=1.0 - settings.delta)
         self._qp = VelocityQP(max_rows + 1)  # + the minimum-airspeed row
+        self._relaxed = VelocityQP(max_rows + 1, slack_weight=RELAXATION_WEIGHT)
 
-    def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres) -> np.ndarray:
-        """The corrected velocity v_ref (m/s) at `position_m` (m) for the desired `desired_velocity_mps`."""
+    def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres,
+                neighbour_shares=None) -> np.ndarray:
+        """The corrected velocity v_ref (m/s) at `position_m` (m) for the desired `desired_velocity_mps`.
+
+        neighbour_shares: s_k per neighbour, for a graph where some neighbours do not hear this
+        aircraft (they do not avoid it: take the whole pair, s = 1); default `settings.neighbour_share`."""
         position = finite_vector(position_m, "position_m")
         v_d = finite_vector(desired_velocity_mps, "desired_velocity_mps")
         if len(neighbours) + len(obstacles) > self.max_rows:
             raise ValueError(f"{len(neighbours)} neighbours and {len(obstacles)} obstacles for a filter set up "
                              f"with max_rows = {self.max_rows}")
-        h, gradients, shares = self._barriers(position, neighbours, obstacles)
+        h, gradients, shares = self._barriers(position, neighbours, obstacles, neighbour_shares)
         active = h < 1.0 - self.settings.delta
         self.status.steps += 1
         self.status.barrier = float(barrier(self._total_potential(h), self.settings.delta))
@@ -266,15 +303,21 @@ class SafetyFilter:
         self.status.solves += 1
         if v is None:
             self.status.fallbacks += 1
-            return self._record(np.clip(self._escape_velocity(gradients[active]), lo, hi), f"{FALLBACK}: {outcome}")
+            relaxed, relaxed_outcome = self._relaxed.solve(v_d, lo, hi, normals, bounds, len(bounds) - int(active.sum()))
+            if relaxed is not None:
+                return self._record(relaxed, f"{FALLBACK}: relaxed ({outcome})")
+            return self._record(np.clip(self._escape_velocity(gradients[active]), lo, hi),
+                                f"{FALLBACK}: turn away ({outcome}; relaxed: {relaxed_outcome})")
         return self._record(v, outcome)
 
-    def _barriers(self, position: np.ndarray, neighbours: Spheres, obstacles: Spheres):
+    def _barriers(self, position: np.ndarray, neighbours: Spheres, obstacles: Spheres, neighbour_shares):
         """h_k, ∇h_k and the share s_k of every neighbour, then every obstacle."""
         centres_m = np.concatenate((neighbours.centres_m, obstacles.centres_m))
-        inner_m, outer_m = self.settings.margins.shells(
-            self.own_radius_m, np.concatenate((neighbours.radii_m, obstacles.radii_m)))
-        shares = np.concatenate((np.full(len(neighbours), self.settings.neighbour_share), np.ones(len(obstacles))))
+        inner_m, outer_m = shells_of(self.own_radius_m, neighbours, obstacles, self.settings.margins,
+                                     self.settings.margins_of_obstacles)
+        if neighbour_shares is None:
+            neighbour_shares = np.full(len(neighbours), self.settings.neighbour_share)
+        shares = np.concatenate((np.asarray(neighbour_shares, float).reshape(len(neighbours)), np.ones(len(obstacles))))
         h, gradients = pair_barriers(position, centres_m, inner_m, outer_m, self.settings.delta)
         return h, gradients, shares
 
@@ -296,18 +339,36 @@ class SafetyFilter:
         return normals, bounds
 
     def _escape_velocity(self, gradients: np.ndarray) -> np.ndarray:
-        """v_min along the ascent direction of Σ h_k, or along the direction of flight if that vanishes."""
-        for direction in (gradients.sum(axis=0), self.velocity_mps):
-            norm = np.linalg.norm(direction)
-            if norm > 0.0:
-                return self.limits.min_airspeed_mps / norm * direction
-        return np.zeros(3)
+        """Turn away at the flight speed: v_prev plus |v_prev| along the part of Σ∇h_k across the
+        direction of flight (the caller clips it into the acceleration box, so the turn is as hard
+        as the limits allow). Head-on, where that part vanishes, the aircraft turns upwards (or
+        east when flying vertically); a point at rest moves along Σ∇h_k at v_min."""
+        ascent = gradients.sum(axis=0)
+        speed_mps = np.linalg.norm(self.velocity_mps)
+        if speed_mps == 0.0:
+            norm = np.linalg.norm(ascent)
+            return ascent * (self.limits.min_airspeed_mps / norm) if norm > 0.0 else np.zeros(3)
+        heading = self.velocity_mps / speed_mps
+        for direction in (ascent, np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])):
+            across = direction - (direction @ heading) * heading
+            norm = np.linalg.norm(across)
+            if norm > 1e-9 * max(1.0, np.linalg.norm(direction)):
+                return self.velocity_mps + speed_mps / norm * across
+        return self.velocity_mps.copy()
 
     def _record(self, velocity_mps: np.ndarray, outcome: str) -> np.ndarray:
         self.status.last = outcome
         self.status.pass_throughs += outcome == PASS_THROUGH
         self.velocity_mps = velocity_mps
         return velocity_mps.copy()
+
+
+def shells_of(own_radius_m: float, neighbours: Spheres, obstacles: Spheres, pair_margins: SafetyMargins,
+              obstacle_margins: SafetyMargins) -> tuple[np.ndarray, np.ndarray]:
+    """(r̲, r̄) of every neighbour, then every obstacle, each with its own margins."""
+    pair_inner, pair_outer = pair_margins.shells(own_radius_m, neighbours.radii_m)
+    obstacle_inner, obstacle_outer = obstacle_margins.shells(own_radius_m, obstacles.radii_m)
+    return np.concatenate((pair_inner, obstacle_inner)), np.concatenate((pair_outer, obstacle_outer))
 
 
 def positive_finite(value: float, name: str, expected: str) -> float:

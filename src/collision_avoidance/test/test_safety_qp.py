@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from collision_avoidance import (ApfFilter, BarrierSettings, KinematicLimits, SafetyFilter, SafetyMargins, Spheres,
                                  VelocityQP, barrier, barrier_gradient, closed_form_single_row, log_potential,
                                  log_potential_gradient, pair_barriers)
+from collision_avoidance.safety_qp import RELAXATION_WEIGHT
 
 DT_S = 0.02
 RADIUS_M = 1.0  # every aircraft; with MARGINS a pair has r̲ = 3 m, r̄ = 8 m
@@ -181,14 +182,14 @@ def test_a_desired_velocity_that_already_satisfies_every_row_is_returned_unsolve
     assert 0.0 < safety.status.barrier < 1.0 - SETTINGS.delta
 
 
-def test_infeasible_rows_fall_back_to_braking_along_the_escape_direction_and_are_counted():
+def test_infeasible_rows_fall_back_to_the_least_violating_velocity_and_are_counted():
     limits = KinematicLimits(max_speed_mps=30.0, min_airspeed_mps=5.0, max_accel_mps2=0.5, step_s=DT_S)
     safety = filter_with(limits, velocity=[20.0, 0.0, 0.0])
     wall = Spheres([[3.2, 0.0, 0.0]], [RADIUS_M])  # h < 0 ahead, and 1 cm/s of velocity change per step
     v = safety.correct(np.zeros(3), [20.0, 0.0, 0.0], Spheres.none(), wall)
     assert (safety.status.solves, safety.status.fallbacks) == (1, 1)
-    assert safety.status.last == "fallback: primal infeasible"
-    np.testing.assert_allclose(v, [20.0 - 0.5 * DT_S, 0.0, 0.0])  # braking as hard as it may
+    assert safety.status.last == "fallback: relaxed (primal infeasible)"
+    np.testing.assert_allclose(v, [20.0 - 0.5 * DT_S, 0.0, 0.0], atol=1e-6)  # as far from the wall as the box allows
     safety.correct(np.zeros(3), [20.0, 0.0, 0.0], Spheres.none(), wall)
     assert safety.status.fallbacks == 2
 
@@ -290,3 +291,21 @@ def test_apf_repels_through_the_same_call_and_passes_through_when_far():
     assert v[0] < 10.0 and v[1] < 0.0  # pushed back and aside, away from the body
     assert np.all(v >= lo) and np.all(v <= hi)
     assert (apf.status.steps, apf.status.pass_throughs, apf.status.last) == (2, 1, "repelled")
+
+
+@settings(max_examples=60, deadline=None)
+@given(normal=st.tuples(*[st.floats(-1.0, 1.0)] * 3).filter(lambda n: np.linalg.norm(n) > 0.1),
+       v_d=st.tuples(*[st.floats(-5.0, 5.0)] * 3), reach=st.floats(0.01, 1.0), excess=st.floats(0.5, 5.0))
+def test_relaxed_qp_takes_the_box_corner_that_comes_closest_to_an_unreachable_row(normal, v_d, reach, excess):
+    """One row n·v ≥ b beyond the box: the relaxed solution maximises n·v over the box (to within
+    the ρ-weighted pull of v_d, |v − v_d|/ρ), and the hard QP reports no solution."""
+    n, v_d = np.asarray(normal), np.asarray(v_d)
+    lo, hi = v_d - reach, v_d + reach
+    corner = np.where(n > 0.0, hi, lo)
+    bound = float(n @ corner) + excess
+    hard, status = VelocityQP(1).solve(v_d, lo, hi, n[None, :], np.array([bound]))
+    assert hard is None and status != "solved"
+    relaxed, status = VelocityQP(1, slack_weight=RELAXATION_WEIGHT).solve(v_d, lo, hi, n[None, :], np.array([bound]))
+    assert status == "solved"
+    assert ((lo - 1e-6 <= relaxed) & (relaxed <= hi + 1e-6)).all()
+    assert float(n @ relaxed) >= float(n @ corner) - 2.0 * np.sqrt(3.0) * reach / RELAXATION_WEIGHT * np.linalg.norm(n) - 1e-6

@@ -1,6 +1,7 @@
 """Reference trajectories: pure functions of time returning position, velocity and acceleration (ENU, SI)."""
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 from typing import Protocol
@@ -59,3 +60,54 @@ class LineReference:
     def sample(self, t: float) -> ReferenceSample:
         velocity = np.asarray(self.velocity_mps, float)
         return ReferenceSample(np.asarray(self.start_m, float) + velocity * t, velocity, np.zeros(3))
+
+
+@dataclass(frozen=True)
+class FormationChangeReference:
+    """A slot in a formation that flies at constant velocity and changes shape in stages
+    (paper 001 §4, the references p_d1..p_d4):
+
+        p_d(t) = p₀ + v t + o(t),   o(t) = o_s + (o(t_s) − o_s) e^{−(t − t_s)/τ}   for t_s ≤ t < t_{s+1}
+
+    with o(t) = o_0 before the second stage. `stage_times_s` are t_0 = 0 < t_1 < ...; `offsets_m`
+    the slot offsets o_s (m) from the formation's moving centre p₀ + v t. o(t_s) is the previous
+    stage's value at the switch, so p_d is continuous; its velocity steps by (o_s − o(t_s))/τ at
+    each switch, as the paper's exponential transitions do.
+    """
+
+    start_m: tuple[float, float, float]
+    velocity_mps: tuple[float, float, float]
+    stage_times_s: tuple[float, ...]
+    offsets_m: tuple[tuple[float, float, float], ...]
+    time_constant_s: float
+
+    def __post_init__(self):
+        times = self.stage_times_s
+        if len(times) != len(self.offsets_m) or not times or times[0] != 0.0 or any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"stage_times_s = {times}: expected 0 = t_0 < t_1 < ... with one offset per stage")
+        if not self.time_constant_s > 0.0:
+            raise ValueError(f"time_constant_s = {self.time_constant_s}: expected a positive time constant (s)")
+
+    def _start_offsets(self) -> list[np.ndarray]:
+        """o(t_s) for every stage s: where each transition starts from (stage 0 holds o_0)."""
+        starts = [np.asarray(self.offsets_m[0], float)]
+        for s in range(1, len(self.offsets_m)):
+            target = np.asarray(self.offsets_m[s - 1], float)
+            decay = math.exp(-(self.stage_times_s[s] - self.stage_times_s[s - 1]) / self.time_constant_s)
+            starts.append(target + (starts[s - 1] - target) * decay)
+        return starts
+
+    def _offset(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """o(t), o'(t), o''(t) in the stage t falls in."""
+        stage = max(0, bisect.bisect_right(self.stage_times_s, t) - 1)
+        target = np.asarray(self.offsets_m[stage], float)
+        if stage == 0:
+            return target, np.zeros(3), np.zeros(3)
+        tau = self.time_constant_s
+        gap = (self._start_offsets()[stage] - target) * math.exp(-(t - self.stage_times_s[stage]) / tau)
+        return target + gap, -gap / tau, gap / tau**2
+
+    def sample(self, t: float) -> ReferenceSample:
+        offset, rate, accel = self._offset(t)
+        velocity = np.asarray(self.velocity_mps, float)
+        return ReferenceSample(np.asarray(self.start_m, float) + velocity * t + offset, velocity + rate, accel)

@@ -40,11 +40,11 @@ def test_default_file_resolves_to_four_aircraft():
     assert [a.model.kind for a in sc.aircraft] == ["point_mass", "point_mass", "kinematic", "kinematic"]
     assert [a.mass_kg for a in sc.aircraft] == [200.0, 203.0, 200.0, 200.0]
     assert (sc.duration_s, sc.step_s, sc.final_step, sc.seed, sc.safety_distance_m) == (60.0, 0.02, 3000, 1, 10.0)
-    assert sc.orbit.center_m == (0.0, 0.0, 150.0)
-    assert (sc.orbit.radius_m, sc.orbit.airspeed_mps, sc.orbit.direction) == (500.0, 40.0, 1)
+    assert sc.formation.center_m == (0.0, 0.0, 150.0)
+    assert (sc.formation.radius_m, sc.formation.airspeed_mps, sc.formation.direction) == (500.0, 40.0, 1)
     pm = sc.aircraft[0].model.params
     assert pm == {"mass_kg": 200.0, "drag_area_m2": 0.5, "max_thrust_n": 3000.0, "max_load_factor": 3.0,
-                  "max_bank_deg": 60.0, "min_airspeed_mps": 25.0}
+                  "max_bank_deg": 60.0, "min_airspeed_mps": 25.0, "min_load_factor": 0.0}
     ap = sc.aircraft[2].model.params
     assert ap["tau_course_s"] == 1.5 and ap["max_turn_rate_degps"] == 20.0 and ap["max_airspeed_mps"] == 55.0
     assert sc.guidance == {"type": "reference_tracking", "position_gain_per_s": 0.25, "velocity_gain_per_s": 1.0,
@@ -56,7 +56,7 @@ def test_default_file_resolves_to_four_aircraft():
 
 def check_generate_rule(sc, n):
     """Slot k−1 at phase 2π(k−1)/N; the start 8° behind it, at R + 40 m, 10 m above, tangential at V."""
-    o = sc.orbit
+    o = sc.formation
     for a in sc.aircraft:
         assert a.phase_rad == pytest.approx(o.direction * 2 * math.pi * (a.index - 1) / n)
         init = a.initial
@@ -91,7 +91,7 @@ def test_aircraft_override_generates_the_missing_aircraft():
 
 def test_clockwise_orbit_mirrors_the_slots_and_the_start():
     sc = resolve_raw(modified(lambda r: r["formation"].__setitem__("direction", "clockwise")), aircraft=6)
-    assert sc.orbit.direction == -1
+    assert sc.formation.direction == -1
     check_generate_rule(sc, 6)
 
 

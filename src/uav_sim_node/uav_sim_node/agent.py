@@ -16,11 +16,17 @@ import numpy as np
 
 from event_comm import (BroadcastGate, BroadcastReport, DynamicTrigger, NeighbourTable, PeriodicTrigger, StaticTrigger,
                         TriggerFunction, estimator_named)
-from formation_guidance import OrbitReference, ReferenceTracker, TrackingGains
+from collision_avoidance import (ApfFilter, BarrierSettings, FilterStatus, KinematicLimits, ReferenceCorrection, SafetyFilter,
+                                 SafetyMargins, Spheres)
+from collision_avoidance.safety_qp import PASS_THROUGH
+from formation_guidance import (FiniteTimeDisturbanceObserver, FormationChangeReference, NeuralNetworkObserver, ObserverGains,
+                                OrbitReference, Reference, ReferenceTracker, SlidingModeGains, SlidingModeTracker, TrackingGains)
 
-from .plants import KinematicLimits, KinematicPlant, Kinematics, PointMassLimits, PointMassPlant
-from .scenario import AircraftSpec, Disturbance, Scenario
 from .frames import course_to_yaw
+from .guidance import FormationGuidance
+from .plants import KinematicLimits as PlantKinematicLimits
+from .plants import KinematicPlant, Kinematics, PointMassLimits, PointMassPlant
+from .scenario import AircraftSpec, Disturbance, Orbit, Scenario
 
 
 class AircraftAgent:
@@ -73,15 +79,19 @@ def build_plant(spec: AircraftSpec, scenario: Scenario):
     p = spec.model.params
     disturbance = disturbance_of(scenario.disturbance, spec.index)
     if spec.model.kind == "point_mass":
-        limits = PointMassLimits(p["max_thrust_n"], p["max_load_factor"], math.radians(p["max_bank_deg"]), p["min_airspeed_mps"])
+        limits = PointMassLimits(p["max_thrust_n"], p["max_load_factor"], math.radians(p["max_bank_deg"]), p["min_airspeed_mps"],
+                                 p["min_load_factor"])
         return PointMassPlant(spec.mass_kg, limits, p["drag_area_m2"], disturbance=disturbance)
-    limits = KinematicLimits(p["min_airspeed_mps"], p["max_airspeed_mps"], math.radians(p["max_turn_rate_degps"]), p["max_climb_rate_mps"])
+    limits = PlantKinematicLimits(p["min_airspeed_mps"], p["max_airspeed_mps"], math.radians(p["max_turn_rate_degps"]), p["max_climb_rate_mps"])
     return KinematicPlant(p["tau_course_s"], p["tau_airspeed_s"], p["tau_altitude_s"], p["tau_climb_s"], limits, wind=disturbance)
 
 
-def slot_reference(scenario: Scenario, spec: AircraftSpec) -> OrbitReference:
-    o = scenario.orbit
-    return OrbitReference(o.center_m, o.radius_m, o.airspeed_mps, spec.phase_rad, o.direction)
+def slot_reference(scenario: Scenario, spec: AircraftSpec) -> Reference:
+    """The aircraft's desired trajectory p_d: its orbit slot, or its slot of the formation change."""
+    f = scenario.formation
+    if isinstance(f, Orbit):
+        return OrbitReference(f.center_m, f.radius_m, f.airspeed_mps, spec.phase_rad, f.direction)
+    return FormationChangeReference(f.start_m, f.velocity_mps, f.stage_times_s, f.offsets_m[spec.id], f.time_constant_s)
 
 
 def build_trigger(policy: str, p: dict, receivers_estimate):
@@ -100,14 +110,85 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     init = spec.initial
     state = plant.initial_state(init.position_m, init.airspeed_mps, course_to_yaw(init.course_rad), init.flight_path_rad)
     in_edges = scenario.communication.in_edges[aircraft_id]
-    g = scenario.guidance
-    gains = TrackingGains(g["position_gain_per_s"], g["velocity_gain_per_s"], g["consensus_gain_per_s"], g["max_correction_mps"])
-    guidance = ReferenceTracker(plant, slot_reference(scenario, spec),
-                                {s: slot_reference(scenario, scenario.spec(s)) for s, _ in in_edges},
-                                dict(in_edges), gains)
+    build_guidance = build_formation_guidance if scenario.guidance["type"] == "sliding_mode" else build_reference_tracker
+    guidance = build_guidance(scenario, spec, plant, state)
     comm = scenario.communication
     own_estimate = estimator_named(comm.estimator, slot_reference(scenario, spec))
     gate = BroadcastGate(aircraft_id, build_trigger(comm.policy, comm.trigger, own_estimate))
     neighbours = NeighbourTable([s for s, _ in in_edges],
                                 {s: estimator_named(comm.estimator, slot_reference(scenario, scenario.spec(s))) for s, _ in in_edges})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
+
+
+def _neighbour_references(scenario: Scenario, aircraft_id: str) -> dict[str, Reference]:
+    return {s: slot_reference(scenario, scenario.spec(s)) for s, _ in scenario.communication.in_edges[aircraft_id]}
+
+
+def build_reference_tracker(scenario: Scenario, spec: AircraftSpec, plant, _state) -> ReferenceTracker:
+    g = scenario.guidance
+    gains = TrackingGains(g["position_gain_per_s"], g["velocity_gain_per_s"], g["consensus_gain_per_s"], g["max_correction_mps"])
+    return ReferenceTracker(plant, slot_reference(scenario, spec), _neighbour_references(scenario, spec.id),
+                            dict(scenario.communication.in_edges[spec.id]), gains)
+
+
+def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, state) -> FormationGuidance:
+    """Paper 001: Algorithm 1 with the scenario's filter, the sliding-mode law, the observer."""
+    g, comm = scenario.guidance, scenario.communication
+    in_edges = comm.in_edges[spec.id]
+    hears_me = set(scenario.out_neighbours(spec.id))
+    shares = {s: 0.5 if s in hears_me else 1.0 for s, _ in in_edges}  # a deaf neighbour does not avoid: take it all
+    kin = plant.kinematics(state)
+    radius_m, correction = build_correction(scenario, spec, kin.velocity_mps, len(in_edges))
+    tracker = SlidingModeTracker(SlidingModeGains(g["surface_per_s"], g["position_per_s2"], g["reaching_per_s"]),
+                                 comm.pinning[spec.id])
+    obstacles = Spheres(np.array([o.center_m for o in scenario.obstacles]).reshape(-1, 3),
+                        np.array([o.radius_m for o in scenario.obstacles]))
+    return FormationGuidance(plant, slot_reference(scenario, spec), _neighbour_references(scenario, spec.id), dict(in_edges),
+                             shares, radius_m, tracker, correction, obstacles,
+                             build_observer(g["observer"], kin.position_m, kin.velocity_mps), scenario.step_s)
+
+
+class _Unfiltered:
+    """The velocity filter of `collision_avoidance: none`: the desired velocity as it is."""
+
+    def __init__(self):
+        self.status = FilterStatus()
+
+    def correct(self, _position_m, desired_velocity_mps, _neighbours, _obstacles, _shares=None) -> np.ndarray:
+        self.status.steps += 1
+        self.status.pass_throughs += 1
+        self.status.last = PASS_THROUGH
+        return np.asarray(desired_velocity_mps, float)
+
+
+def build_correction(scenario: Scenario, spec: AircraftSpec, initial_velocity_mps, neighbours: int):
+    """(aircraft radius r_i in m, Algorithm 1 around the scenario's filter)."""
+    a = scenario.avoidance
+    if a.method == "none":
+        return 1.0, ReferenceCorrection(_Unfiltered(), scenario.step_s, 1.0)
+    p = a.params
+    limits = KinematicLimits(p["max_speed_mps"], p["min_airspeed_mps"], p["max_accel_mps2"], scenario.step_s)
+    margins = SafetyMargins(p["eps_min"], p["eps_max"])
+    obstacle_margins = SafetyMargins(p["obstacle_eps_min"], p["obstacle_eps_max"])
+    if a.method == "apf_cbf":
+        settings = BarrierSettings(margins, p["delta"], p["decay_rate_per_s"], obstacle_margins=obstacle_margins)
+        velocity_filter = SafetyFilter(p["aircraft_radius_m"], limits, settings, neighbours + len(scenario.obstacles),
+                                       initial_velocity_mps)
+    else:
+        velocity_filter = ApfFilter(p["aircraft_radius_m"], limits, margins, p["apf_gain_m4ps"], initial_velocity_mps,
+                                    obstacle_margins)
+    return p["aircraft_radius_m"], ReferenceCorrection(velocity_filter, scenario.step_s, p["return_gain_per_s"])
+
+
+def build_observer(o: dict, position_m, velocity_mps):
+    """The FWNN observer (paper 001 §3.1) or its plain-network baseline, None for `none`. The
+    learning rate υ gives the adaptation gain υ‖ϑ(v̂₀)‖² of the scenario at the start, so that
+    both observers are compared at one loop gain (see formation_guidance.observer)."""
+    if o["type"] == "none":
+        return None
+    observer_class = FiniteTimeDisturbanceObserver if o["type"] == "fwnn" else NeuralNetworkObserver
+    network = observer_class.network_class.on_grid(o["grid_lower_mps"], o["grid_upper_mps"], o["rules_per_input"])
+    basis = network.basis(np.asarray(velocity_mps, float))
+    gains = ObserverGains(o["position_gain_mps"], o["velocity_gain_mps2"], o["exponent"],
+                          o["adaptation_gain_mps3"] / float(basis @ basis), o["leakage_per_s"])
+    return observer_class(gains, network, position_m, velocity_mps)

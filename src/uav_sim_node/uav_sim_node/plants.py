@@ -65,10 +65,13 @@ class Plant(Protocol):
 
 @dataclass(frozen=True)
 class PointMassLimits:
+    """min_load_factor ≤ 0: the most negative lift, in g (0: lift never pulls downwards)."""
+
     max_thrust_n: float
     max_load_factor: float
     max_bank_rad: float
     min_airspeed_mps: float
+    min_load_factor: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -112,6 +115,29 @@ class PointMassPlant:
             [sg, cg, 0.0],
         ])
 
+    def known_acceleration(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """B_i u_i − E_i of eq. (3) (m/s², ENU): what the input does, without the disturbance.
+
+        Eq. (3) lists the drag in E_i as well as in u₁ = T − D; with u₁ = T − D (eq. 1's form,
+        and the issue's) that would count it twice, so here E_i is gravity alone."""
+        return self.input_matrix(state[1], state[2]) @ np.asarray(command, float) / self.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
+
+    def acceleration(self, state: np.ndarray, command: np.ndarray, t: float) -> np.ndarray:
+        """v' = B_i u_i − E_i + d_i(t), eq. (3): the ENU acceleration eq. (1) produces."""
+        return self.known_acceleration(state, command) + self.disturbance(t)
+
+    def forces(self, state: np.ndarray, command: np.ndarray) -> tuple[float, float, float]:
+        """(thrust T in N, lift L in N, bank φ in rad) behind u = [T − D, L cos φ, L sin φ], with
+        |φ| ≤ 90° (a downward u₂ is negative lift, as `command_for` makes it)."""
+        thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
+        sign = -1.0 if lift_cos_bank < 0.0 else 1.0
+        return (float(thrust_minus_drag + self.drag_n(state[0])), sign * math.hypot(lift_cos_bank, lift_sin_bank),
+                math.atan2(sign * lift_sin_bank, sign * lift_cos_bank))
+
+    def command_of(self, state: np.ndarray, thrust_n: float, lift_n: float, bank_rad: float) -> np.ndarray:
+        """u = [T − D, L cos φ, L sin φ] of eq. (1)-(3) at the state's airspeed (the inverse of `forces`)."""
+        return np.array([thrust_n - self.drag_n(state[0]), lift_n * math.cos(bank_rad), lift_n * math.sin(bank_rad)])
+
     def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         airspeed, gamma, yaw = state[0], state[1], state[2]
         thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
@@ -150,11 +176,16 @@ class PointMassPlant:
         u[0] = min(max(u[0], -drag), self.limits.max_thrust_n - drag)
         if airspeed < self.limits.min_airspeed_mps:
             u[0] = self.limits.max_thrust_n - drag
-        # Lift cannot pull downwards: a push-over below 0 g gets zero vertical lift rather than
-        # an inverted lift vector (whose bank, clamped, would become an unwanted hard turn).
-        vertical = max(u[1], 0.0)
-        lift, bank = math.hypot(vertical, u[2]), math.atan2(u[2], vertical)
-        lift = min(lift, self.limits.max_load_factor * m * g)
+        # A push-over is negative lift at a small bank (L < 0, |φ| < 90°), down to the minimum
+        # load factor; with none allowed it gets zero vertical lift. It is never an inverted
+        # lift vector, whose bank, clamped, would become an unwanted hard turn.
+        min_lift = self.limits.min_load_factor * m * g
+        if u[1] >= 0.0 or min_lift == 0.0:
+            vertical = max(u[1], 0.0)
+            lift, bank = math.hypot(vertical, u[2]), math.atan2(u[2], vertical)
+        else:
+            lift, bank = -math.hypot(u[1], u[2]), math.atan2(-u[2], -u[1])
+        lift = min(max(lift, min_lift), self.limits.max_load_factor * m * g)
         bank = min(max(bank, -self.limits.max_bank_rad), self.limits.max_bank_rad)
         u[1], u[2] = lift * math.cos(bank), lift * math.sin(bank)
         return u

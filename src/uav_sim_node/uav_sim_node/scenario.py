@@ -22,9 +22,14 @@ from typing import Any
 
 import yaml
 
+from formation_guidance import unreached_from_pinned
+
 AIRCRAFT_ID = re.compile(r"^uav([1-9][0-9]*)$")
 MODEL_KINDS = ("point_mass", "kinematic")
-FORMATION_TYPES = ("orbit",)
+FORMATION_TYPES = ("orbit", "formation_change")
+GUIDANCE_TYPES = ("reference_tracking", "sliding_mode")
+AVOIDANCE_METHODS = ("apf_cbf", "apf", "none")
+OBSERVER_TYPES = ("fwnn", "neural", "none")
 GRAPH_TYPES = ("ring", "complete", "explicit")
 TRIGGER_POLICIES = ("periodic", "static", "dynamic")
 TRIGGER_KEYS = {  # policy → key → (requirement, default or ... for required)
@@ -37,7 +42,8 @@ TRIGGER_KEYS = {  # policy → key → (requirement, default or ... for required
 ESTIMATORS = ("zero_order_hold", "propagate", "reference_offset")
 DISTURBANCE_TYPES = ("none", "sinusoidal")
 TOP_LEVEL_KEYS = {"name", "description", "duration_s", "step_s", "seed", "safety_distance_m", "formation",
-                  "models", "aircraft", "generate", "guidance", "communication", "disturbance"}
+                  "models", "aircraft", "generate", "guidance", "communication", "disturbance", "obstacles",
+                  "collision_avoidance"}
 
 
 class ScenarioError(ValueError):
@@ -141,11 +147,37 @@ class Orbit:
 
 
 @dataclass(frozen=True)
+class FormationChange:
+    """Paper 001 §4: a formation flying at constant velocity whose slots move in stages."""
+
+    start_m: tuple[float, float, float]  # formation centre at t = 0
+    velocity_mps: tuple[float, float, float]
+    stage_times_s: tuple[float, ...]
+    time_constant_s: float
+    offsets_m: dict  # aircraft id -> tuple of one slot offset (x, y, z) per stage
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    center_m: tuple[float, float, float]
+    radius_m: float
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    """The reference correction of paper 001 §3.2 (`method` none: the desired trajectory as is)."""
+
+    method: str
+    params: dict  # validated numbers, see AVOIDANCE_KEYS
+
+
+@dataclass(frozen=True)
 class Communication:
     policy: str
     trigger: dict  # the policy's parameters (SI), see TRIGGER_KEYS
     estimator: str
     in_edges: dict  # receiver id -> tuple of (sender id, weight), roster order
+    pinning: dict  # aircraft id -> b_i ≥ 0: how strongly it tracks its own desired trajectory
 
     @property
     def period_s(self) -> float | None:
@@ -169,11 +201,13 @@ class Scenario:
     step_s: float
     seed: int
     safety_distance_m: float
-    orbit: Orbit
+    formation: Orbit | FormationChange
     aircraft: tuple[AircraftSpec, ...]
     guidance: dict
     communication: Communication
     disturbance: Disturbance
+    obstacles: tuple[Obstacle, ...]
+    avoidance: Avoidance
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -198,7 +232,8 @@ class Scenario:
 
 MODEL_KEYS = {
     "point_mass": {"kind": None, "mass_kg": "positive", "drag_area_m2": "positive", "max_thrust_n": "positive",
-                   "max_load_factor": "positive", "max_bank_deg": "positive", "min_airspeed_mps": "positive"},
+                   "max_load_factor": "positive", "max_bank_deg": "positive", "min_airspeed_mps": "positive",
+                   "min_load_factor": "nonpositive"},
     "kinematic": {"kind": None, "tau_course_s": "positive", "tau_airspeed_s": "positive", "tau_altitude_s": "positive",
                   "tau_climb_s": "positive", "min_airspeed_mps": "positive", "max_airspeed_mps": "positive",
                   "max_turn_rate_degps": "positive", "max_climb_rate_mps": "positive"},
@@ -215,20 +250,47 @@ def _models(raw) -> dict[str, ModelSpec]:
         body = _section(body, path)
         kind = _choice(body, "kind", path, MODEL_KINDS)
         _no_unknown_keys(body, set(MODEL_KEYS[kind]), path)
-        params = {k: _number(body, k, path, positive=True) for k in MODEL_KEYS[kind] if k != "kind"}
+        params = {k: _number(body, k, path, positive=True) for k, need in MODEL_KEYS[kind].items() if need == "positive"}
+        if kind == "point_mass":
+            params["min_load_factor"] = _number(body, "min_load_factor", path, default=0.0)
+            if params["min_load_factor"] > 0.0:
+                raise ScenarioError(f"{path}.min_load_factor", params["min_load_factor"], "a load factor ≤ 0 (g): the most negative lift")
         if kind == "kinematic" and params["max_airspeed_mps"] <= params["min_airspeed_mps"]:
             raise ScenarioError(f"{path}.max_airspeed_mps", params["max_airspeed_mps"], f"a number > min_airspeed_mps = {params['min_airspeed_mps']}")
         out[name] = ModelSpec(name, kind, params)
     return out
 
 
-def _orbit(raw) -> Orbit:
+def _formation(raw) -> Orbit | FormationChange:
     body = _section(_get(raw, "formation", ""), "formation")
-    _choice(body, "type", "formation", FORMATION_TYPES)
+    if _choice(body, "type", "formation", FORMATION_TYPES) == "formation_change":
+        return _formation_change(body)
     _no_unknown_keys(body, {"type", "center_m", "radius_m", "airspeed_mps", "direction"}, "formation")
     direction = _choice(body, "direction", "formation", ("counterclockwise", "clockwise"), "counterclockwise")
     return Orbit(_vector3(body, "center_m", "formation"), _number(body, "radius_m", "formation", positive=True),
                  _number(body, "airspeed_mps", "formation", positive=True), 1 if direction == "counterclockwise" else -1)
+
+
+def _formation_change(body) -> FormationChange:
+    path = "formation"
+    _no_unknown_keys(body, {"type", "start_m", "velocity_mps", "stage_times_s", "time_constant_s", "offsets_m"}, path)
+    times = _get(body, "stage_times_s", path)
+    if (not isinstance(times, list) or not times or times[0] != 0
+            or not all(isinstance(t, (int, float)) and not isinstance(t, bool) and math.isfinite(t) for t in times)
+            or any(b <= a for a, b in zip(times, times[1:]))):
+        raise ScenarioError(f"{path}.stage_times_s", times, "increasing stage start times [0, t_1, ...] (s)")
+    velocity = _vector3(body, "velocity_mps", path)
+    if math.hypot(*velocity) == 0.0:
+        raise ScenarioError(f"{path}.velocity_mps", list(velocity), "a non-zero formation velocity (a fixed-wing cannot hover)")
+    table = _section(_get(body, "offsets_m", path), f"{path}.offsets_m")
+    offsets = {}
+    for aircraft_id, stages in table.items():
+        key = f"{path}.offsets_m.{aircraft_id}"
+        if not isinstance(stages, list) or len(stages) != len(times):
+            raise ScenarioError(key, stages, f"one offset [x, y, z] per stage ({len(times)})")
+        offsets[aircraft_id] = tuple(_vector3({"offset": o}, "offset", f"{key}[{i}]") for i, o in enumerate(stages))
+    return FormationChange(_vector3(body, "start_m", path, (0.0, 0.0, 0.0)), velocity, tuple(float(t) for t in times),
+                           _number(body, "time_constant_s", path, positive=True), offsets)
 
 
 def _initial(body, path) -> InitialState:
@@ -248,17 +310,24 @@ def _slot_initial(orbit: Orbit, phase: float, generate: dict) -> InitialState:
     return InitialState(position, orbit.airspeed_mps, math.atan2(math.sin(course), math.cos(course)), 0.0)
 
 
+def _formation_initial(formation: FormationChange, aircraft_id: str) -> InitialState:
+    """On its slot at t = 0, flying the formation's velocity."""
+    position = tuple(p + o for p, o in zip(formation.start_m, formation.offsets_m[aircraft_id][0]))
+    vx, vy, vz = formation.velocity_mps
+    return InitialState(position, math.sqrt(vx * vx + vy * vy + vz * vz), math.atan2(vx, vy), math.atan2(vz, math.hypot(vx, vy)))
+
+
 def _generate(raw, models) -> dict:
-    body = _section(_get(raw, "generate", ""), "generate")
+    body = _section(_get(raw, "generate", "", {}), "generate")
     _no_unknown_keys(body, {"model", "mass_kg", "phase_lag_deg", "radial_offset_m", "altitude_offset_m"}, "generate")
-    model = _choice(body, "model", "generate", tuple(models))
+    model = _choice(body, "model", "generate", tuple(models), next(iter(models)))
     return {"model": model, "mass_kg": _number(body, "mass_kg", "generate", positive=True, default=models[model].params.get("mass_kg", 1.0)),
             "phase_lag_deg": _number(body, "phase_lag_deg", "generate", default=0.0),
             "radial_offset_m": _number(body, "radial_offset_m", "generate", default=0.0),
             "altitude_offset_m": _number(body, "altitude_offset_m", "generate", default=0.0)}
 
 
-def _roster(raw, models, orbit, count) -> tuple[AircraftSpec, ...]:
+def _roster(raw, models, formation, count) -> tuple[AircraftSpec, ...]:
     listed = _get(raw, "aircraft", "")
     if not isinstance(listed, list) or not listed:
         raise ScenarioError("aircraft", listed, "a non-empty list of aircraft")
@@ -281,13 +350,21 @@ def _roster(raw, models, orbit, count) -> tuple[AircraftSpec, ...]:
     count = len(by_index) if count is None else count
     roster = []
     for index in range(1, count + 1):
-        phase = _slot_phase(orbit, index, count)
+        aircraft_id = f"uav{index}"
+        if isinstance(formation, FormationChange) and aircraft_id not in formation.offsets_m:
+            raise ScenarioError(f"formation.offsets_m.{aircraft_id}", None, f"a slot for every aircraft of the roster ({count})")
+        phase = _slot_phase(formation, index, count) if isinstance(formation, Orbit) else 0.0
         path, body = by_index.get(index, (None, {}))
         model = models[_choice(body, "model", path, tuple(models))] if path else models[generate["model"]]
         mass_default = model.params.get("mass_kg", generate["mass_kg"])
         mass = _number(body, "mass_kg", path, positive=True, default=mass_default) if path else generate["mass_kg"]
-        initial = _initial(_section(body["initial"], f"{path}.initial"), f"{path}.initial") if "initial" in body else _slot_initial(orbit, phase, generate)
-        roster.append(AircraftSpec(f"uav{index}", index, model, mass, initial, phase))
+        if "initial" in body:
+            initial = _initial(_section(body["initial"], f"{path}.initial"), f"{path}.initial")
+        elif isinstance(formation, Orbit):
+            initial = _slot_initial(formation, phase, generate)
+        else:
+            initial = _formation_initial(formation, aircraft_id)
+        roster.append(AircraftSpec(aircraft_id, index, model, mass, initial, phase))
     return tuple(roster)
 
 
@@ -295,12 +372,88 @@ def _slot_phase(orbit: Orbit, index: int, count: int) -> float:
     return orbit.direction * 2.0 * math.pi * (index - 1) / count
 
 
-def _guidance(raw) -> dict:
+TRACKING_KEYS = ("position_gain_per_s", "velocity_gain_per_s", "consensus_gain_per_s", "max_correction_mps")
+SLIDING_MODE_KEYS = ("surface_per_s", "position_per_s2", "reaching_per_s")
+OBSERVER_KEYS = ("position_gain_mps", "velocity_gain_mps2", "exponent", "adaptation_gain_mps3", "leakage_per_s",
+                 "rules_per_input", "grid_lower_mps", "grid_upper_mps")
+AVOIDANCE_KEYS = ("aircraft_radius_m", "eps_min", "eps_max", "obstacle_eps_min", "obstacle_eps_max", "delta", "decay_rate_per_s", "max_speed_mps",
+                  "min_airspeed_mps", "max_accel_mps2", "return_gain_per_s", "apf_gain_m4ps")
+
+
+def _guidance(raw, observer_override: str | None) -> dict:
     body = _section(_get(raw, "guidance", ""), "guidance")
-    _choice(body, "type", "guidance", ("reference_tracking",))
-    keys = ("position_gain_per_s", "velocity_gain_per_s", "consensus_gain_per_s", "max_correction_mps")
-    _no_unknown_keys(body, {"type", *keys}, "guidance")
-    return {"type": body["type"], **{k: _number(body, k, "guidance", minimum=0.0) for k in keys}}
+    kind = _choice(body, "type", "guidance", GUIDANCE_TYPES)
+    if kind == "reference_tracking":
+        _no_unknown_keys(body, {"type", *TRACKING_KEYS}, "guidance")
+        return {"type": kind, **{k: _number(body, k, "guidance", minimum=0.0) for k in TRACKING_KEYS}}
+    _no_unknown_keys(body, {"type", "observer", *SLIDING_MODE_KEYS}, "guidance")
+    gains = {k: _positive_vector3(body, k, "guidance") for k in SLIDING_MODE_KEYS}
+    return {"type": kind, **gains, "observer": _observer(_section(_get(body, "observer", "guidance", {"type": "none"}), "guidance.observer"),
+                                                         observer_override)}
+
+
+def _positive_vector3(body, key, path) -> tuple[float, float, float]:
+    value = _vector3(body, key, path)
+    if min(value) <= 0.0:
+        raise ScenarioError(_key(path, key), list(value), "three numbers > 0 (a positive diagonal gain)")
+    return value
+
+
+def _observer(body, override: str | None) -> dict:
+    """Paper 001 §3.1: eq. 19-20 gains with Theorem 2's constraints, and the network's rule grid over v̂."""
+    path = "guidance.observer"
+    kind = _choice(body, "type", path, OBSERVER_TYPES)
+    if override is not None:
+        kind = _choice({"--observer": override}, "--observer", "", OBSERVER_TYPES)
+    if kind == "none" and override is None:
+        _no_unknown_keys(body, {"type"}, path)
+        return {"type": "none"}
+    _no_unknown_keys(body, {"type", *OBSERVER_KEYS}, path)
+    out = {"type": kind, **{k: _number(body, k, path, positive=True) for k in OBSERVER_KEYS[:5]},
+           "rules_per_input": _number(body, "rules_per_input", path, integer=True, minimum=2),
+           "grid_lower_mps": _vector3(body, "grid_lower_mps", path), "grid_upper_mps": _vector3(body, "grid_upper_mps", path)}
+    if not 0.5 < out["exponent"] < 1.0:
+        raise ScenarioError(f"{path}.exponent", out["exponent"], "ξ₁ in (0.5, 1) (Theorem 2)")
+    if not all(u > lo for lo, u in zip(out["grid_lower_mps"], out["grid_upper_mps"])):
+        raise ScenarioError(f"{path}.grid_upper_mps", list(out["grid_upper_mps"]), "a bound above grid_lower_mps on every axis")
+    return out
+
+
+def _obstacles(raw) -> tuple[Obstacle, ...]:
+    listed = _get(raw, "obstacles", "", [])
+    if not isinstance(listed, list):
+        raise ScenarioError("obstacles", listed, "a list of {center_m, radius_m}")
+    out = []
+    for i, body in enumerate(listed):
+        path = f"obstacles[{i}]"
+        body = _section(body, path)
+        _no_unknown_keys(body, {"center_m", "radius_m"}, path)
+        out.append(Obstacle(_vector3(body, "center_m", path), _number(body, "radius_m", path, positive=True)))
+    return tuple(out)
+
+
+def _avoidance(raw, guidance: dict, override: str | None) -> Avoidance:
+    """`collision_avoidance:` (absent: method none); `override` is `--avoidance`."""
+    path = "collision_avoidance"
+    body = _section(_get(raw, path, "", {"method": "none"}), path)
+    method = _choice(body, "method", path, AVOIDANCE_METHODS)
+    if override is not None:
+        method = _choice({"--avoidance": override}, "--avoidance", "", AVOIDANCE_METHODS)
+    if method == "none":
+        return Avoidance("none", {})
+    if guidance["type"] != "sliding_mode":
+        raise ScenarioError(f"{path}.method", method, "none with guidance.type reference_tracking (the correction feeds the sliding-mode guidance)")
+    _no_unknown_keys(body, {"method", *AVOIDANCE_KEYS}, path)
+    p = {k: _number(body, k, path, positive=True) for k in AVOIDANCE_KEYS if k != "min_airspeed_mps"}
+    p["min_airspeed_mps"] = _number(body, "min_airspeed_mps", path, minimum=0.0)
+    for prefix in ("", "obstacle_"):
+        if not 1.0 < p[f"{prefix}eps_min"] < p[f"{prefix}eps_max"]:
+            raise ScenarioError(f"{path}.{prefix}eps_max", p[f"{prefix}eps_max"], f"1 < {prefix}eps_min ({p[f'{prefix}eps_min']}) < {prefix}eps_max")
+    if not p["delta"] < 1.0:
+        raise ScenarioError(f"{path}.delta", p["delta"], "0 < δ < 1")
+    if not p["min_airspeed_mps"] < p["max_speed_mps"]:
+        raise ScenarioError(f"{path}.min_airspeed_mps", p["min_airspeed_mps"], f"a speed below max_speed_mps = {p['max_speed_mps']}")
+    return Avoidance(method, p)
 
 
 def _communication(raw, ids, step_s, policy_override: str | None) -> Communication:
@@ -318,8 +471,23 @@ def _communication(raw, ids, step_s, policy_override: str | None) -> Communicati
     if policy not in parameters:
         raise ScenarioError(f"communication.triggers.{policy}", None, f"the parameters of the '{policy}' trigger in use")
     estimator = _choice(body, "estimate", "communication", ESTIMATORS, "zero_order_hold")
-    graph = _section(_get(body, "graph", "communication"), "communication.graph")
-    return Communication(policy, parameters[policy], estimator, _in_edges(graph, ids))
+    graph = dict(_section(_get(body, "graph", "communication"), "communication.graph"))
+    pinning = _pinning(graph.pop("pinned", None), ids)
+    return Communication(policy, parameters[policy], estimator, _in_edges(graph, ids), pinning)
+
+
+def _pinning(table, ids: tuple[str, ...]) -> dict:
+    """b_i per aircraft: `pinned: {uavK: b}` lists the pinned aircraft (absent: every aircraft, b = 1)."""
+    path = "communication.graph.pinned"
+    if table is None:
+        return {a: 1.0 for a in ids}
+    table = _section(table, path)
+    for key in table:
+        _choice({"id": key}, "id", path, ids)
+    pinning = {a: _number(table, a, path, minimum=0.0, default=0.0) for a in ids}
+    if not any(pinning.values()):
+        raise ScenarioError(path, table, "at least one pinned aircraft with b > 0")
+    return pinning
 
 
 def _trigger_parameters(body: dict, policy: str, step_s: float) -> dict:
@@ -392,9 +560,10 @@ def parse(text: str) -> dict:
     return _section(raw, "scenario file")
 
 
-def resolve(text: str, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None) -> Scenario:
-    """Validate the whole file, then apply the overrides `--aircraft N`, `--duration S` and
-    `--trigger POLICY`."""
+def resolve(text: str, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None,
+            avoidance: str | None = None, observer: str | None = None) -> Scenario:
+    """Validate the whole file, then apply the overrides `--aircraft N`, `--duration S`,
+    `--trigger POLICY`, `--avoidance METHOD` and `--observer TYPE`."""
     raw = parse(text)
     _no_unknown_keys(raw, TOP_LEVEL_KEYS, "")
     if aircraft is not None and (isinstance(aircraft, bool) or not isinstance(aircraft, int) or aircraft < 1):
@@ -409,17 +578,33 @@ def resolve(text: str, aircraft: int | None = None, duration_s: float | None = N
     if abs(duration / step_s - round(duration / step_s)) > 1e-6:
         raise ScenarioError("duration_s", duration, f"a whole number of steps of step_s = {step_s}")
     models = _models(raw)
-    orbit = _orbit(raw)
-    roster = _roster(raw, models, orbit, aircraft)
+    formation = _formation(raw)
+    roster = _roster(raw, models, formation, aircraft)
     ids = tuple(a.id for a in roster)
     communication = _communication(raw, ids, step_s, trigger)
+    guidance = _guidance(raw, observer)
+    if guidance["type"] == "sliding_mode":
+        _check_sliding_mode(roster, communication)
     return Scenario(name, text, duration, step_s, _number(raw, "seed", "", integer=True, default=0),
-                    _number(raw, "safety_distance_m", "", positive=True), orbit, roster, _guidance(raw),
-                    communication, _disturbance(raw))
+                    _number(raw, "safety_distance_m", "", positive=True), formation, roster, guidance,
+                    communication, _disturbance(raw), _obstacles(raw), _avoidance(raw, guidance, avoidance))
 
 
-def load(path: str | Path, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None) -> Scenario:
-    return resolve(load_text(path), aircraft, duration_s, trigger)
+def _check_sliding_mode(roster, communication: Communication) -> None:
+    """Eq. 40 inverts the point mass's B_i; eq. 32-34 need a spanning tree from the pinned aircraft."""
+    for spec in roster:
+        if spec.model.kind != "point_mass":
+            raise ScenarioError(f"{spec.id}.model", spec.model.name, "a point_mass model (guidance.type sliding_mode inverts eq. 3)")
+    unreached = unreached_from_pinned([a.id for a in roster], communication.in_edges, communication.pinning)
+    if unreached:
+        raise ScenarioError("communication.graph", f"pinned {[a for a, b in communication.pinning.items() if b > 0]}",
+                            f"a graph in which a directed path leads from a pinned aircraft to every aircraft "
+                            f"(L + B nonsingular); none reaches {', '.join(unreached)}")
+
+
+def load(path: str | Path, aircraft: int | None = None, duration_s: float | None = None, trigger: str | None = None,
+         avoidance: str | None = None, observer: str | None = None) -> Scenario:
+    return resolve(load_text(path), aircraft, duration_s, trigger, avoidance, observer)
 
 
 def add_arguments(parser, positional: bool = False) -> None:
@@ -431,7 +616,9 @@ def add_arguments(parser, positional: bool = False) -> None:
     parser.add_argument("--aircraft", type=int, help="roster size N (default: the scenario's list)")
     parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
     parser.add_argument("--trigger", help="broadcast trigger policy: periodic, static or dynamic (default: the scenario's)")
+    parser.add_argument("--avoidance", help="reference correction: apf_cbf, apf or none (default: the scenario's)")
+    parser.add_argument("--observer", help="disturbance observer: fwnn, neural or none (default: the scenario's)")
 
 
 def from_arguments(args) -> Scenario:
-    return load(args.scenario, args.aircraft, args.duration, args.trigger)
+    return load(args.scenario, args.aircraft, args.duration, args.trigger, args.avoidance, args.observer)

@@ -1,0 +1,81 @@
+"""Paper 001's onboard guidance of one aircraft, behind the `command(t, state, neighbours)` call of
+the skeleton's tracker (Fig. 3 of the paper):
+
+    desired (p_d, v_d, a_d)  →  Algorithm 1 (APF-CBF or APF)  →  (p_ref, v_ref, a_ref)
+    (p_ref, v_ref, a_ref), ŵ, neighbours' errors  →  sliding-mode law (eq. 40)  →  a  →  u = B⁻¹(a + E)
+    observer (eq. 19-20) ← measured position, known acceleration B u − E of the command flown
+
+The neighbours are what this aircraft's table holds (their broadcasts, estimated forward by the
+receivers' estimator), in roster order; the same numbers feed the safety filter (their positions)
+and the consensus errors (their errors against their desired trajectories). ŵ at step k is the
+observer's estimate propagated from step k−1, the latest it can have before the command of k.
+"""
+from __future__ import annotations
+
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+from collision_avoidance import CorrectedReference, ReferenceCorrection, Spheres
+from formation_guidance import NeighbourError, Reference, SlidingModeTracker
+
+
+class FormationGuidance:
+    """neighbour_shares: the part of each pair's barrier this aircraft takes (½ when the neighbour
+    hears it too, else 1). observer: None for a controller without disturbance estimate (ŵ = 0)."""
+
+    def __init__(self, plant, reference: Reference, neighbour_references: Mapping[str, Reference],
+                 neighbour_weights: Mapping[str, float], neighbour_shares: Mapping[str, float], neighbour_radius_m: float,
+                 tracker: SlidingModeTracker, correction: ReferenceCorrection, obstacles: Spheres, observer, step_s: float):
+        self.plant = plant
+        self.reference = reference
+        self.neighbour_references = dict(neighbour_references)
+        self.neighbour_weights = dict(neighbour_weights)
+        self.neighbour_shares = dict(neighbour_shares)
+        self.neighbour_radius_m = neighbour_radius_m
+        self.tracker = tracker
+        self.correction = correction
+        self.obstacles = obstacles
+        self.observer = observer
+        self.step_s = step_s
+        self.last_reference: Optional[CorrectedReference] = None
+
+    @property
+    def disturbance_estimate(self) -> np.ndarray:
+        return np.zeros(3) if self.observer is None else self.observer.estimate.disturbance_mps2
+
+    def command(self, t: float, state: np.ndarray, neighbours: Sequence) -> np.ndarray:
+        own = self.plant.kinematics(state)
+        reference = self.correction.correct(own.position_m, self.reference.sample(t), self._bodies(neighbours),
+                                            self.obstacles, [self.neighbour_shares[n.sender] for n in neighbours])
+        acceleration = self.tracker.acceleration(own.position_m - reference.position_m,
+                                                 own.velocity_mps - reference.velocity_mps,
+                                                 reference.acceleration_mps2, self.disturbance_estimate,
+                                                 self._neighbour_errors(t, neighbours))
+        command = self.plant.command_for(state, reference.velocity_mps, acceleration)
+        if self.observer is not None:
+            self.observer.step(own.position_m, self.plant.known_acceleration(state, command), self.step_s)
+        self.last_reference = reference
+        return command
+
+    def _bodies(self, neighbours: Sequence) -> Spheres:
+        centres = np.array([n.position_m for n in neighbours], dtype=float).reshape(-1, 3)
+        return Spheres(centres, np.full(len(centres), self.neighbour_radius_m))
+
+    def _neighbour_errors(self, t: float, neighbours: Sequence) -> list[NeighbourError]:
+        errors = []
+        for n in neighbours:
+            desired = self.neighbour_references[n.sender].sample(t)
+            errors.append(NeighbourError(self.neighbour_weights[n.sender], n.position_m - desired.position_m,
+                                         n.velocity_mps - desired.velocity_mps))
+        return errors
+
+    def diagnostics(self) -> dict[str, object]:
+        """Reference-correction and observer state for /uavK/diagnostics."""
+        status = self.correction.filter.status
+        w_hat = self.disturbance_estimate
+        out = {"filter_steps": status.steps, "pass_throughs": status.pass_throughs, "qp_solves": status.solves,
+               "qp_fallbacks": status.fallbacks, "filter_last": status.last, "barrier": status.barrier,
+               "reference_corrected": bool(self.last_reference is not None and self.last_reference.corrected)}
+        out.update({f"disturbance_estimate_{axis}_mps2": float(v) for axis, v in zip("xyz", w_hat)})
+        return out
