@@ -6,15 +6,20 @@ import os
 import signal
 import subprocess
 import sys
+from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from uav_sim_node.domain import claim, release
+from uav_sim_node.recording import read_raw
+from uav_sim_node.ros import wire
 
 REPO = Path(__file__).resolve().parents[1]
 SWARM_SH = REPO / "ros_ws" / "launch" / "swarm.sh"
 DEFAULT_SCENARIO = REPO / "ros_ws" / "config" / "default.yaml"
+PAPER001_SCENARIO = REPO / "ros_ws" / "config" / "paper001_formation.yaml"
 BIN = Path(sys.executable).parent
 
 
@@ -93,3 +98,24 @@ def only_run_dir(out: Path) -> Path:
     runs = [p for p in out.iterdir() if p.is_dir()]
     assert len(runs) == 1, runs
     return runs[0]
+
+
+def numeric(type_name: str, data: bytes) -> np.ndarray:
+    """The numbers a message carries (stamp included), for comparison to round-off."""
+    msg = wire.deserialize_message(data, wire.message_class(type_name))
+    if type_name == "nav_msgs/msg/Odometry":
+        p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+        return np.array([wire.nanoseconds_of(msg.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z])
+    if type_name == "geometry_msgs/msg/Vector3Stamped":
+        return np.array([wire.nanoseconds_of(msg.header.stamp), msg.vector.x, msg.vector.y, msg.vector.z])
+    if type_name == "std_msgs/msg/UInt64MultiArray":
+        return np.array(msg.data, dtype=float)
+    raise AssertionError(type_name)
+
+
+def by_topic(run: Path) -> dict[str, list[np.ndarray]]:
+    out = defaultdict(list)
+    for topic, type_name, _t, data in read_raw(run):
+        if topic.startswith("/uav") and not topic.endswith("/diagnostics"):
+            out[topic].append(numeric(type_name, data))
+    return out

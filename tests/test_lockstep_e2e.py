@@ -11,17 +11,14 @@ import json
 import os
 import subprocess
 import sys
-from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from conftest import BIN, DEFAULT_SCENARIO, Processes, only_run_dir, run_swarm
+from conftest import BIN, DEFAULT_SCENARIO, Processes, by_topic, only_run_dir, run_swarm
 from uav_sim_node.domain import claim, release
-from uav_sim_node.recording import mcap_path_of, read_attachment, read_metadata, read_raw
-from uav_sim_node.ros import wire
+from uav_sim_node.recording import mcap_path_of, read_attachment, read_metadata
 from uav_sim_node.scenario import load
 
 pytestmark = pytest.mark.dds
@@ -50,27 +47,6 @@ def inprocess_run(tmp_path_factory):
     subprocess.run([BIN / "uavswarm", "sim", "--scenario", DEFAULT_SCENARIO, "--aircraft", "4", "--duration", str(DURATION_S),
                     "--out", out, "--name", "ip"], check=True, capture_output=True)
     return out / "ip"
-
-
-def numeric(type_name: str, data: bytes) -> np.ndarray:
-    """The numbers a message carries (stamp included), for comparison to round-off."""
-    msg = wire.deserialize_message(data, wire.message_class(type_name))
-    if type_name == "nav_msgs/msg/Odometry":
-        p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-        return np.array([wire.nanoseconds_of(msg.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z])
-    if type_name == "geometry_msgs/msg/Vector3Stamped":
-        return np.array([wire.nanoseconds_of(msg.header.stamp), msg.vector.x, msg.vector.y, msg.vector.z])
-    if type_name == "std_msgs/msg/UInt64MultiArray":
-        return np.array(msg.data, dtype=float)
-    raise AssertionError(type_name)
-
-
-def by_topic(run: Path) -> dict[str, list[np.ndarray]]:
-    out = defaultdict(list)
-    for topic, type_name, _t, data in read_raw(run):
-        if topic.startswith("/uav") and not topic.endswith("/diagnostics"):
-            out[topic].append(numeric(type_name, data))
-    return out
 
 
 def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run):

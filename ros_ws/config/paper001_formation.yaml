@@ -86,7 +86,8 @@ collision_avoidance:
   eps_max: 5.0
   obstacle_eps_min: 3.0                 # obstacle: r_min = 49.5 m
   obstacle_eps_max: 30.0                # potential from 495 m: 2.5 s ahead at 200 m/s, see below
-  delta: 0.1
+  delta: 0.3                            # pairs: the safe set ends at 10.5 m, 1.5 m outside r_min
+  obstacle_delta: 0.1                   # obstacle: the safe set ends at 85 m
   decay_rate_per_s: 1.0                 # gamma of alpha(h) = gamma h
   max_speed_mps: 260.0                  # per axis
   min_airspeed_mps: 190.0               # of the corrected reference, see below

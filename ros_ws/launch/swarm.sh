@@ -3,6 +3,7 @@
 #
 #   ros_ws/launch/swarm.sh --scenario FILE [--aircraft N] [--mode lockstep|realtime]
 #                          [--duration S] [--trigger periodic|static|dynamic]
+#                          [--avoidance apf_cbf|apf|none] [--observer fwnn|neural|none]
 #                          [--out DIR] [--name NAME] [--timeout S] [--grace S]
 #
 # The scenario is validated first: an invalid file exits 2 before any process starts.
@@ -19,8 +20,8 @@ repo=$(cd "$here/../.." && pwd)
 PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
-scenario="" aircraft="" mode=lockstep duration="" trigger="" out="runs" name="" timeout="" grace=5
-usage() { sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5
+usage() { sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -28,6 +29,8 @@ while [ $# -gt 0 ]; do
     --mode) mode=${2:-}; shift 2 ;;
     --duration) duration=${2:-}; shift 2 ;;
     --trigger) trigger=${2:-}; shift 2 ;;
+    --avoidance) avoidance=${2:-}; shift 2 ;;
+    --observer) observer=${2:-}; shift 2 ;;
     --out) out=${2:-}; shift 2 ;;
     --name) name=${2:-}; shift 2 ;;
     --timeout) timeout=${2:-}; shift 2 ;;
@@ -46,13 +49,15 @@ overrides=()
 [ -n "$aircraft" ] && overrides+=(--aircraft "$aircraft")
 [ -n "$duration" ] && overrides+=(--duration "$duration")
 [ -n "$trigger" ] && overrides+=(--trigger "$trigger")
+[ -n "$avoidance" ] && overrides+=(--avoidance "$avoidance")
+[ -n "$observer" ] && overrides+=(--observer "$observer")
 "$PY" -m uav_sim_node.cli validate "$scenario" "${overrides[@]}" >/dev/null || exit 2
 mapfile -t ids < <("$PY" -m uav_sim_node.cli roster "$scenario" ${aircraft:+--aircraft "$aircraft"})
 sim_duration=${duration:-$("$PY" -c 'import sys; from uav_sim_node.scenario import load; print(load(sys.argv[1]).duration_s)' "$scenario")}
 [ -n "$timeout" ] || timeout=$("$PY" -c "import sys; print(int(120 + 20 * float(sys.argv[1]) + 2 * int(sys.argv[2])))" "$sim_duration" "${#ids[@]}")
 
 scenario_name=$("$PY" -c 'import sys; from uav_sim_node.scenario import load; print(load(sys.argv[1]).name)' "$scenario")
-[ -n "$name" ] || name="${scenario_name}_${mode}${trigger:+_$trigger}_$(date +%Y%m%d-%H%M%S)_$$"
+[ -n "$name" ] || name="${scenario_name}_${mode}${trigger:+_$trigger}${avoidance:+_$avoidance}${observer:+_$observer}_$(date +%Y%m%d-%H%M%S)_$$"
 run_dir="$out/$name"
 if [ -e "$run_dir/metadata.yaml" ] || compgen -G "$run_dir/*.mcap" >/dev/null; then
   echo "swarm.sh: $run_dir already holds a recording" >&2; exit 2

@@ -89,8 +89,9 @@ def barrier_gradient(total_potential: float, total_potential_gradient) -> np.nda
     return -np.asarray(total_potential_gradient, dtype=float) / (1.0 + total_potential) ** 2
 
 
-def pair_barriers(position_m, centres_m, inner_m, outer_m, delta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per-body barriers h_k = 1/(1 + Φ_k) − δ (k) and their gradients ∇_{p_i}h_k (k×3, 1/m).
+def pair_barriers(position_m, centres_m, inner_m, outer_m, delta) -> tuple[np.ndarray, np.ndarray]:
+    """Per-body barriers h_k = 1/(1 + Φ_k) − δ_k (k) and their gradients ∇_{p_i}h_k (k×3, 1/m);
+    `delta` is one δ or one per body.
 
     With x = d − r̲ clipped to [0, Δr], 1/(1 + Φ) = x/(Δr + x ln(x/Δr)) and
     dh/dd = (Δr − x)/(Δr + x ln(x/Δr))², so h = 1 − δ and ∇h = 0 beyond r̄, h = −δ and
@@ -150,23 +151,31 @@ class KinematicLimits:
 class BarrierSettings:
     """margins: ε_min, ε_max of aircraft pairs; obstacle_margins: those of obstacles (paper 001
     Table 2 lists r̄_ik, r̲_ik apart from r̄_ij, r̲_ij; default: the pairs'). delta: δ in
-    h = 1/(1 + ΣΦ) − δ, 0 < δ < 1; a pair may get as close as Φ = 1/δ − 1. decay_rate_per_s: γ in
-    α(h) = γh. neighbour_share: the part s of a pair's barrier condition each aircraft takes on
-    (½: both aircraft run this filter)."""
+    h = 1/(1 + ΣΦ) − δ, 0 < δ < 1, for pairs; obstacle_delta: for obstacles (default: the
+    pairs'). A body may get as close as Φ = 1/δ − 1: δ sets the buffer between the safe set and
+    r̲, which must absorb how far an aircraft lags behind its corrected reference.
+    decay_rate_per_s: γ in α(h) = γh. neighbour_share: the part s of a pair's barrier condition
+    each aircraft takes on (½: both aircraft run this filter)."""
 
     margins: SafetyMargins
     delta: float = 0.1
     decay_rate_per_s: float = 1.0
     neighbour_share: float = 0.5
     obstacle_margins: Optional[SafetyMargins] = None
+    obstacle_delta: Optional[float] = None
 
     @property
     def margins_of_obstacles(self) -> SafetyMargins:
         return self.margins if self.obstacle_margins is None else self.obstacle_margins
 
+    @property
+    def delta_of_obstacles(self) -> float:
+        return self.delta if self.obstacle_delta is None else self.obstacle_delta
+
     def __post_init__(self):
-        if not 0.0 < self.delta < 1.0:
-            raise ValueError(f"delta = {self.delta}: expected 0 < δ < 1")
+        for name, value in (("delta", self.delta), ("obstacle_delta", self.delta_of_obstacles)):
+            if not 0.0 < value < 1.0:
+                raise ValueError(f"{name} = {value}: expected 0 < δ < 1")
         if not 0.0 < self.decay_rate_per_s < np.inf:
             raise ValueError(f"decay_rate_per_s = {self.decay_rate_per_s}: expected a positive rate (1/s)")
         if not 0.0 < self.neighbour_share <= 1.0:
@@ -289,10 +298,10 @@ class SafetyFilter:
         if len(neighbours) + len(obstacles) > self.max_rows:
             raise ValueError(f"{len(neighbours)} neighbours and {len(obstacles)} obstacles for a filter set up "
                              f"with max_rows = {self.max_rows}")
-        h, gradients, shares = self._barriers(position, neighbours, obstacles, neighbour_shares)
-        active = h < 1.0 - self.settings.delta
+        h, gradients, shares, deltas = self._barriers(position, neighbours, obstacles, neighbour_shares)
+        active = h < 1.0 - deltas
         self.status.steps += 1
-        self.status.barrier = float(barrier(self._total_potential(h), self.settings.delta))
+        self.status.barrier = float(barrier(self._total_potential(h, deltas), self.settings.delta))
         if not active.any():
             return self._record(v_d, PASS_THROUGH)
         lo, hi = self.limits.velocity_box(self.velocity_mps)
@@ -311,19 +320,21 @@ class SafetyFilter:
         return self._record(v, outcome)
 
     def _barriers(self, position: np.ndarray, neighbours: Spheres, obstacles: Spheres, neighbour_shares):
-        """h_k, ∇h_k and the share s_k of every neighbour, then every obstacle."""
+        """h_k, ∇h_k, the share s_k and δ_k of every neighbour, then every obstacle."""
         centres_m = np.concatenate((neighbours.centres_m, obstacles.centres_m))
         inner_m, outer_m = shells_of(self.own_radius_m, neighbours, obstacles, self.settings.margins,
                                      self.settings.margins_of_obstacles)
         if neighbour_shares is None:
             neighbour_shares = np.full(len(neighbours), self.settings.neighbour_share)
         shares = np.concatenate((np.asarray(neighbour_shares, float).reshape(len(neighbours)), np.ones(len(obstacles))))
-        h, gradients = pair_barriers(position, centres_m, inner_m, outer_m, self.settings.delta)
-        return h, gradients, shares
+        deltas = np.concatenate((np.full(len(neighbours), self.settings.delta),
+                                 np.full(len(obstacles), self.settings.delta_of_obstacles)))
+        h, gradients = pair_barriers(position, centres_m, inner_m, outer_m, deltas)
+        return h, gradients, shares, deltas
 
-    def _total_potential(self, h: np.ndarray) -> float:
-        """ΣΦ_k from 1/(1 + Φ_k) = h_k + δ (+∞ if a body is within r̲, where h_k + δ = 0)."""
-        inverse = h + self.settings.delta
+    def _total_potential(self, h: np.ndarray, deltas: np.ndarray) -> float:
+        """ΣΦ_k from 1/(1 + Φ_k) = h_k + δ_k (+∞ if a body is within r̲, where h_k + δ_k = 0)."""
+        inverse = h + deltas
         return np.inf if (inverse <= 0.0).any() else float((1.0 / inverse).sum()) - len(inverse)
 
     def _rows(self, h: np.ndarray, gradients: np.ndarray, shares: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -62,3 +62,7 @@ class ReferenceTracker:
         velocity_des = ref.velocity_mps + correction
         accel_des = ref.acceleration_mps2 + g.velocity_gain_per_s * (velocity_des - own.velocity_mps)
         return self.plant.command_for(state, velocity_des, accel_des)
+
+    def diagnostics(self) -> dict[str, object]:
+        """Nothing beyond the command: this law has no internal state worth reporting."""
+        return {}

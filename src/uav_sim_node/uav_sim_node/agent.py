@@ -171,7 +171,8 @@ def build_correction(scenario: Scenario, spec: AircraftSpec, initial_velocity_mp
     margins = SafetyMargins(p["eps_min"], p["eps_max"])
     obstacle_margins = SafetyMargins(p["obstacle_eps_min"], p["obstacle_eps_max"])
     if a.method == "apf_cbf":
-        settings = BarrierSettings(margins, p["delta"], p["decay_rate_per_s"], obstacle_margins=obstacle_margins)
+        settings = BarrierSettings(margins, p["delta"], p["decay_rate_per_s"], obstacle_margins=obstacle_margins,
+                                   obstacle_delta=p["obstacle_delta"])
         velocity_filter = SafetyFilter(p["aircraft_radius_m"], limits, settings, neighbours + len(scenario.obstacles),
                                        initial_velocity_mps)
     else:

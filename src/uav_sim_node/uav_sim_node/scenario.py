@@ -376,7 +376,7 @@ TRACKING_KEYS = ("position_gain_per_s", "velocity_gain_per_s", "consensus_gain_p
 SLIDING_MODE_KEYS = ("surface_per_s", "position_per_s2", "reaching_per_s")
 OBSERVER_KEYS = ("position_gain_mps", "velocity_gain_mps2", "exponent", "adaptation_gain_mps3", "leakage_per_s",
                  "rules_per_input", "grid_lower_mps", "grid_upper_mps")
-AVOIDANCE_KEYS = ("aircraft_radius_m", "eps_min", "eps_max", "obstacle_eps_min", "obstacle_eps_max", "delta", "decay_rate_per_s", "max_speed_mps",
+AVOIDANCE_KEYS = ("aircraft_radius_m", "eps_min", "eps_max", "obstacle_eps_min", "obstacle_eps_max", "delta", "obstacle_delta", "decay_rate_per_s", "max_speed_mps",
                   "min_airspeed_mps", "max_accel_mps2", "return_gain_per_s", "apf_gain_m4ps")
 
 
@@ -449,8 +449,9 @@ def _avoidance(raw, guidance: dict, override: str | None) -> Avoidance:
     for prefix in ("", "obstacle_"):
         if not 1.0 < p[f"{prefix}eps_min"] < p[f"{prefix}eps_max"]:
             raise ScenarioError(f"{path}.{prefix}eps_max", p[f"{prefix}eps_max"], f"1 < {prefix}eps_min ({p[f'{prefix}eps_min']}) < {prefix}eps_max")
-    if not p["delta"] < 1.0:
-        raise ScenarioError(f"{path}.delta", p["delta"], "0 < δ < 1")
+    for key in ("delta", "obstacle_delta"):
+        if not p[key] < 1.0:
+            raise ScenarioError(f"{path}.{key}", p[key], "0 < δ < 1")
     if not p["min_airspeed_mps"] < p["max_speed_mps"]:
         raise ScenarioError(f"{path}.min_airspeed_mps", p["min_airspeed_mps"], f"a speed below max_speed_mps = {p['max_speed_mps']}")
     return Avoidance(method, p)

@@ -36,7 +36,9 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
               "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, 0] announces readiness "
               "(to the recorder in real-time mode); not recorded (the next tick carries its count)"),
         Topic(f"{ns}/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "aircraft", "recorder",
-              "every 1 s of simulated time and at the end: trigger counters, rejected messages, steps, deadline misses"),
+              "every 1 s of simulated time and at the end: status uavK/event_comm (trigger counters and state, rejected messages), "
+              "uavK/timing (step, deadline misses, lateness, CPU) and, with the paper-001 guidance, uavK/guidance "
+              "(safety-filter calls, pass-throughs, QP solves and fallbacks, last outcome, barrier h, disturbance estimate)"),
     )
 
 
@@ -53,7 +55,7 @@ def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
               "real-time mode: stamp = the wall-clock time (system clock) at which every aircraft takes step 0, "
               "sent once all announced readiness on their ack topic"),
         Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "the recording (not published)",
-              "the formation orbit and aircraft slots, for Foxglove, written once at the start of the run"),
+              "every aircraft's desired trajectory, its start slot and the obstacles, for Foxglove, written once at the start of the run"),
         *(t for a in aircraft_ids for t in aircraft_topics(a)),
     )
 

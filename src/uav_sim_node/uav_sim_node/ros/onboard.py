@@ -64,6 +64,9 @@ class OnboardStack:
                                       "rejected_stale": rejected["stale"], "received": sum(self.received.values())},
             f"{self.id}/timing": {"step": k, **(timing or {})},
         }
+        guidance = self.agent.guidance.diagnostics()
+        if guidance:
+            statuses[f"{self.id}/guidance"] = guidance
         return statuses
 
     def on_broadcast(self, sender: str, msg) -> Optional[BroadcastReport]:

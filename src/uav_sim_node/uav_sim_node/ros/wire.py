@@ -22,6 +22,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from event_comm import BroadcastReport
 
 from ..frames import quaternion_from_euler, rotation_from_quaternion
+from ..agent import slot_reference
 from ..plants import Kinematics
 
 WORLD_FRAME = "world"
@@ -143,25 +144,33 @@ def message_class(type_name: str):
 
 
 
-def formation_markers(scenario) -> MarkerArray:
-    """The orbit as a LINE_STRIP and each slot's start as a SPHERE, in the world frame."""
+MARKER_SAMPLES = 200
 
-    orbit = scenario.orbit
-    cx, cy, cz = orbit.center_m
-    ring = Marker(ns="formation", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
-    ring.header.frame_id = WORLD_FRAME
-    ring.scale.x = 2.0
-    ring.color.g, ring.color.a = 1.0, 1.0
-    ring.pose.orientation.w = 1.0
-    ring.points = [Point(x=cx + orbit.radius_m * math.cos(a), y=cy + orbit.radius_m * math.sin(a), z=cz)
-                   for a in np.linspace(0.0, 2.0 * math.pi, 121)]
-    markers = [ring]
+
+def formation_markers(scenario) -> MarkerArray:
+    """Each aircraft's desired trajectory over the run as a LINE_STRIP, its start slot as a
+    SPHERE of the safety distance, and every obstacle as a SPHERE of its radius, in the world frame."""
+    markers = []
+    times = np.linspace(0.0, scenario.duration_s, MARKER_SAMPLES + 1)
     for spec in scenario.aircraft:
-        slot = Marker(ns="slots", id=spec.index, type=Marker.SPHERE, action=Marker.ADD)
-        slot.header.frame_id = WORLD_FRAME
-        slot.pose.position = Point(x=cx + orbit.radius_m * math.cos(spec.phase_rad), y=cy + orbit.radius_m * math.sin(spec.phase_rad), z=cz)
-        slot.pose.orientation.w = 1.0
-        slot.scale.x = slot.scale.y = slot.scale.z = 2.0 * scenario.safety_distance_m
-        slot.color.b, slot.color.a = 1.0, 0.5
-        markers.append(slot)
+        reference = slot_reference(scenario, spec)
+        path = _marker("desired", spec.index, Marker.LINE_STRIP, 2.0, (0.0, 1.0, 0.0, 1.0))
+        path.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in (reference.sample(t).position_m for t in times)]
+        start = reference.sample(0.0).position_m
+        slot = _marker("slots", spec.index, Marker.SPHERE, 2.0 * scenario.safety_distance_m, (0.0, 0.0, 1.0, 0.5))
+        slot.pose.position = Point(x=float(start[0]), y=float(start[1]), z=float(start[2]))
+        markers += [path, slot]
+    for i, obstacle in enumerate(scenario.obstacles):
+        body = _marker("obstacles", i, Marker.SPHERE, 2.0 * obstacle.radius_m, (1.0, 0.0, 0.0, 0.8))
+        body.pose.position = Point(x=obstacle.center_m[0], y=obstacle.center_m[1], z=obstacle.center_m[2])
+        markers.append(body)
     return MarkerArray(markers=markers)
+
+
+def _marker(namespace: str, marker_id: int, kind: int, scale_m: float, rgba) -> Marker:
+    marker = Marker(ns=namespace, id=marker_id, type=kind, action=Marker.ADD)
+    marker.header.frame_id = WORLD_FRAME
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = marker.scale.y = marker.scale.z = scale_m
+    marker.color.r, marker.color.g, marker.color.b, marker.color.a = rgba
+    return marker

@@ -1,0 +1,117 @@
+"""End-to-end: the paper-001 scenario as four aircraft processes over real DDS in lockstep, and in
+the in-process runner (ros_ws/config/paper001_formation.yaml, 100 s, dynamic trigger, APF-CBF
+reference correction, FWNN observer, sliding-mode formation law).
+
+What the issue asks of the scenario, checked on the recordings themselves:
+- the two runs agree to 1e-9 in every state, command and broadcast;
+- no collision: every pair stays beyond r̲_ij = ε_min (r_i + r_j) = 9 m;
+- the obstacle is cleared: every aircraft stays beyond r̲_ik = ε_min (r_i + r_o) = 49.5 m;
+- after each formation change the tracking error |p − p_d| of every aircraft converges below
+  TRACKING_BOUND_M: on 20-28 s (stage two, before the obstacle) and on 55-100 s (stage three);
+- the QP fallbacks are reported in the diagnostics, equal in both runs;
+- the dynamic trigger sends fewer broadcasts than one per step.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import BIN, PAPER001_SCENARIO, Processes, by_topic, only_run_dir, run_swarm
+from uav_sim_node.agent import slot_reference
+from uav_sim_node.recording import read_raw
+from uav_sim_node.ros import wire
+from uav_sim_node.domain import claim, release
+from uav_sim_node.scenario import load
+
+pytestmark = pytest.mark.dds
+IDS = ("uav1", "uav2", "uav3", "uav4")
+TRACKING_BOUND_M = 0.5
+CONVERGED_WINDOWS_S = ((20.0, 28.0), (55.0, 100.0))
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load(PAPER001_SCENARIO)
+
+
+@pytest.fixture(scope="module")
+def lockstep_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper001_lockstep")
+    domain = claim(os.getpid())
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable)
+    procs = Processes()
+    try:
+        result = run_swarm(procs, env, out, "--scenario", PAPER001_SCENARIO, "--mode", "lockstep", timeout=600)
+    finally:
+        procs.cleanup()
+        release(domain)
+    assert result.returncode == 0, result.stderr + result.stdout
+    return only_run_dir(out)
+
+
+@pytest.fixture(scope="module")
+def inprocess_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper001_inprocess")
+    subprocess.run([BIN / "uavswarm", "sim", "--scenario", PAPER001_SCENARIO, "--out", out, "--name", "ip"], check=True,
+                   capture_output=True)
+    return out / "ip"
+
+
+def guidance_diagnostics(run) -> dict[str, dict[str, str]]:
+    last = {}
+    for topic, type_name, _t, data in read_raw(run):
+        if topic.endswith("/diagnostics"):
+            for status in wire.deserialize_message(data, wire.message_class(type_name)).status:
+                if status.name.endswith("/guidance"):
+                    last[status.name.split("/")[0]] = {kv.key: kv.value for kv in status.values}
+    return last
+
+
+def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run, scenario):
+    distributed, local = by_topic(lockstep_run), by_topic(inprocess_run)
+    assert sorted(distributed) == sorted(local)
+    for aircraft in IDS:
+        assert len(local[f"/{aircraft}/state"]) == scenario.final_step + 1
+        assert 0 < len(local[f"/{aircraft}/broadcast"]) < scenario.final_step  # the dynamic trigger
+    for topic in local:
+        assert len(distributed[topic]) == len(local[topic]), topic
+        worst = max(float(np.max(np.abs(a - b))) for a, b in zip(distributed[topic], local[topic]))
+        assert worst <= 1e-9, f"{topic}: lockstep and in-process differ by {worst}"
+    assert guidance_diagnostics(lockstep_run) == guidance_diagnostics(inprocess_run)
+
+
+def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, scenario):
+    topics = by_topic(inprocess_run)
+    times = np.array([s[0] for s in topics["/uav1/state"]]) * 1e-9
+    positions = {a: np.array([s[1:4] for s in topics[f"/{a}/state"]]) for a in IDS}
+    p = scenario.avoidance.params
+    pair_minimum = p["eps_min"] * 2.0 * p["aircraft_radius_m"]
+    for a, b in itertools.combinations(IDS, 2):
+        closest = float(np.min(np.linalg.norm(positions[a] - positions[b], axis=1)))
+        assert closest > pair_minimum, f"{a}-{b} came within {closest:.2f} m (r_min {pair_minimum} m)"
+    (obstacle,) = scenario.obstacles
+    obstacle_minimum = p["obstacle_eps_min"] * (p["aircraft_radius_m"] + obstacle.radius_m)
+    clearance = {a: float(np.min(np.linalg.norm(positions[a] - np.asarray(obstacle.center_m), axis=1))) for a in IDS}
+    assert min(clearance.values()) > obstacle_minimum, clearance
+    assert clearance["uav2"] < 100.0  # the obstacle was on uav2's way: it had to avoid it
+    for a in IDS:
+        reference = slot_reference(scenario, scenario.spec(a))
+        errors = np.array([np.linalg.norm(x - reference.sample(t).position_m) for t, x in zip(times, positions[a])])
+        for start, end in CONVERGED_WINDOWS_S:
+            window = (times >= start) & (times <= end)
+            assert errors[window].max() < TRACKING_BOUND_M, f"{a}: tracking error {errors[window].max():.2f} m on {start}-{end} s"
+
+
+def test_qp_outcomes_are_reported(inprocess_run, scenario):
+    diagnostics = guidance_diagnostics(inprocess_run)
+    assert set(diagnostics) == set(IDS)
+    for a, g in diagnostics.items():
+        assert int(g["filter_steps"]) == scenario.final_step
+        assert int(g["pass_throughs"]) + int(g["qp_solves"]) <= int(g["filter_steps"])
+        assert 0 <= int(g["qp_fallbacks"]) <= int(g["qp_solves"])
+    assert int(diagnostics["uav2"]["qp_solves"]) > 0  # uav2 corrected its reference around the obstacle
