@@ -1,5 +1,6 @@
 # uavswarm: two user commands, each doing its own set-up on a fresh machine (Python 3.11).
-#   make demo   the default scenario, 4 aircraft processes in lockstep over DDS, recorded to MCAP
+#   make demo   the paper-001 scenario: 4 aircraft processes in lockstep over DDS, dynamic trigger,
+#               recorded to MCAP, summary printed (broadcasts against one per step)
 #   make test   the whole test suite
 .PHONY: demo test
 
@@ -17,7 +18,7 @@ $(STAMP): requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.py)
 	touch $(STAMP)
 
 demo: $(STAMP)
-	ros_ws/launch/swarm.sh --scenario ros_ws/config/default.yaml --aircraft 4 --mode lockstep --out runs
+	ros_ws/launch/swarm.sh --scenario ros_ws/config/paper001_formation.yaml --mode lockstep --out runs
 
 test: $(STAMP)
 	$(PY) -m pytest

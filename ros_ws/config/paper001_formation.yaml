@@ -24,10 +24,26 @@
 # - Table 2: Lambda = diag(0.5) and nu = 2, J_i = 0.2 are legible and used. "k_i c_i 0.5 0.2" and
 #   "l chi 0.2 0.8" cannot be attached to H, Q or the observer with confidence; H and Q below are
 #   ours, chosen for a well-damped error loop (b_i = 1: s^2 + (Lambda + Q) s + (H + Q Lambda),
-#   poles -1.25 +- 0.66j). "3 5 3 5" are read as eps_min = 3, eps_max = 5 for pairs and obstacles.
+#   poles -1.25 +- 0.66j). "3 5 3 5" (r_max,ik r_min,ik r_max,ij r_min,ij) are read as
+#   eps_min = 3, eps_max = 5 for pairs (eps_max > eps_min, as the paper requires).
 # - Radii: the paper gives no aircraft radius; r_i = 1.5 m (a 3 m span), so a pair keeps
 #   r_min = 3 (1.5 + 1.5) = 9 m and its potential starts at 15 m, below the 20 m of the final
 #   formation as the paper requires (r_max < ||x_d,i - x_d,j||); the obstacle's r_min = 49.5 m.
+# - Obstacle band: eps_max = 5 would start the obstacle's potential 82.5 m out, 0.4 s before
+#   the obstacle at 200 m/s; no aircraft turns 20 m aside in that time. eps_max = 30 starts it
+#   495 m (2.5 s) out. Even so the first-order barrier asks for its correction late and steeply
+#   (it bounds the closing speed by gamma h / |grad h|, which falls fast inside the band), so on
+#   some steps no velocity within the acceleration box meets it: those steps take the relaxed
+#   QP (counted as qp_fallbacks in /uavK/diagnostics). The obstacle is cleared all the same.
+# - delta: the safe set {h >= 0} ends where Phi = 1/delta - 1: at 10.2 m for a pair with
+#   delta = 0.3, 1.2 m outside r_min, a buffer for how far an aircraft lags behind its corrected
+#   reference; at 85 m for the obstacle with delta = 0.1.
+# - Corrected reference limits: the QP keeps the reference within 40 m/s^2 per axis of its last
+#   velocity and at 190 m/s or more along the direction of flight (the linearised minimum
+#   airspeed): this aircraft decelerates by only D/m = 6 m/s^2, so a reference that brakes
+#   around an obstacle would be one it cannot fly; held near its speed, the QP turns it instead.
+# - Lift: push-overs down to -3 g (min_load_factor). The obstacle lies above uav2's path, so the
+#   barrier's correction points mostly down; at 0 g (no negative lift) that is 1 g downwards only.
 # - Communication topology (Fig. 4 is not in the text): a directed ring with two in-neighbours
 #   each, uav1 pinned (the only aircraft with b_i > 0): every aircraft is reached from it.
 name: paper001_formation
@@ -85,12 +101,12 @@ collision_avoidance:
   eps_min: 3.0                          # aircraft pairs: r_min = 9 m, potential from 15 m
   eps_max: 5.0
   obstacle_eps_min: 3.0                 # obstacle: r_min = 49.5 m
-  obstacle_eps_max: 30.0                # potential from 495 m: 2.5 s ahead at 200 m/s, see below
-  delta: 0.3                            # pairs: the safe set ends at 10.5 m, 1.5 m outside r_min
+  obstacle_eps_max: 30.0                # potential from 495 m: 2.5 s ahead at 200 m/s, see above
+  delta: 0.3                            # pairs: the safe set ends at 10.2 m, 1.2 m outside r_min
   obstacle_delta: 0.1                   # obstacle: the safe set ends at 85 m
   decay_rate_per_s: 1.0                 # gamma of alpha(h) = gamma h
   max_speed_mps: 260.0                  # per axis
-  min_airspeed_mps: 190.0               # of the corrected reference, see below
+  min_airspeed_mps: 190.0               # of the corrected reference, see above
   max_accel_mps2: 40.0                  # per axis, of the corrected reference (the plant pulls 6 g, pushes 3 g)
   return_gain_per_s: 0.5                # k_r: how fast the corrected reference returns to p_d
   apf_gain_m4ps: 200000.0                 # FIRAS gain of the APF baseline
