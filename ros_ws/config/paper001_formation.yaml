@@ -109,7 +109,7 @@ collision_avoidance:
   min_airspeed_mps: 190.0               # of the corrected reference, see above
   max_accel_mps2: 40.0                  # per axis, of the corrected reference (the plant pulls 6 g, pushes 3 g)
   return_gain_per_s: 0.5                # k_r: how fast the corrected reference returns to p_d
-  apf_gain_m4ps: 200000.0                 # FIRAS gain of the APF baseline
+  apf_gain_m4ps: 200000000.0            # FIRAS gain of the APF baseline: the least of 1e7, 3e7, 1e8, 2e8 that clears the obstacle
 communication:
   trigger: dynamic
   triggers:
