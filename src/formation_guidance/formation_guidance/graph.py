@@ -26,7 +26,8 @@ def laplacian_plus_pinning(ids: Sequence[str], in_edges: InEdges, pinning: Mappi
         for sender, weight in edges:
             matrix[i, index[sender]] -= weight
             matrix[i, i] += weight
-        matrix[i, i] += pinning.get(receiver, 0.0)
+    for i, aircraft in enumerate(ids):  # B over every aircraft, also those without in-edges
+        matrix[i, i] += pinning.get(aircraft, 0.0)
     return matrix
 
 

@@ -132,7 +132,7 @@ class PointMassPlant:
         thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
         sign = -1.0 if lift_cos_bank < 0.0 else 1.0
         return (float(thrust_minus_drag + self.drag_n(state[0])), sign * math.hypot(lift_cos_bank, lift_sin_bank),
-                math.atan2(sign * lift_sin_bank, sign * lift_cos_bank))
+                math.atan2(sign * lift_sin_bank, abs(lift_cos_bank)))
 
     def command_of(self, state: np.ndarray, thrust_n: float, lift_n: float, bank_rad: float) -> np.ndarray:
         """u = [T − D, L cos φ, L sin φ] of eq. (1)-(3) at the state's airspeed (the inverse of `forces`)."""

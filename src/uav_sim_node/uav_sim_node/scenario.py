@@ -447,8 +447,11 @@ def _avoidance(raw, guidance: dict, override: str | None) -> Avoidance:
     p = {k: _number(body, k, path, positive=True) for k in AVOIDANCE_KEYS if k != "min_airspeed_mps"}
     p["min_airspeed_mps"] = _number(body, "min_airspeed_mps", path, minimum=0.0)
     for prefix in ("", "obstacle_"):
-        if not 1.0 < p[f"{prefix}eps_min"] < p[f"{prefix}eps_max"]:
-            raise ScenarioError(f"{path}.{prefix}eps_max", p[f"{prefix}eps_max"], f"1 < {prefix}eps_min ({p[f'{prefix}eps_min']}) < {prefix}eps_max")
+        low, high = f"{prefix}eps_min", f"{prefix}eps_max"
+        if not p[low] > 1.0:
+            raise ScenarioError(f"{path}.{low}", p[low], "a number > 1 (r_min lies outside the bodies)")
+        if not p[high] > p[low]:
+            raise ScenarioError(f"{path}.{high}", p[high], f"a number > {low} = {p[low]}")
     for key in ("delta", "obstacle_delta"):
         if not p[key] < 1.0:
             raise ScenarioError(f"{path}.{key}", p[key], "0 < δ < 1")

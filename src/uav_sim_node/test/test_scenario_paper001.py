@@ -1,0 +1,288 @@
+"""The paper-001 scenario (ros_ws/config/paper001_formation.yaml) through the loader
+(uav_sim_node.scenario): what it resolves to, the --avoidance and --observer overrides, each
+aircraft's desired trajectory (agent.slot_reference) against the file's stage offsets in closed
+form, and the invalid variants of its new sections, each a ScenarioError naming its key."""
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from uav_sim_node.agent import slot_reference
+from uav_sim_node.frames import course_to_yaw
+from uav_sim_node.scenario import FormationChange, ScenarioError, load, resolve
+
+REPO = Path(__file__).resolve().parents[3]
+PAPER = REPO / "ros_ws" / "config" / "paper001_formation.yaml"
+PAPER_TEXT = PAPER.read_text()
+PAPER_RAW = yaml.safe_load(PAPER_TEXT)
+DEFAULT_RAW = yaml.safe_load((REPO / "ros_ws" / "config" / "default.yaml").read_text())
+IDS = ("uav1", "uav2", "uav3", "uav4")
+TAU_S = float(PAPER_RAW["formation"]["time_constant_s"])  # τ of the transitions (the file's choice, see its header)
+
+
+def resolve_raw(raw, **overrides):
+    return resolve(yaml.safe_dump(raw, sort_keys=False), **overrides)
+
+
+def modified(edit, base=PAPER_RAW):
+    raw = copy.deepcopy(base)
+    edit(raw)
+    return raw
+
+
+# ============================================================================ the file as it is
+
+def test_paper_file_resolves_to_four_point_mass_aircraft_with_table_1_states():
+    sc = load(PAPER)
+    assert sc.name == "paper001_formation" and sc.source == PAPER_TEXT
+    assert sc.ids == IDS
+    assert [a.model.kind for a in sc.aircraft] == ["point_mass"] * 4
+    assert [a.mass_kg for a in sc.aircraft] == [200.0, 203.0, 198.0, 204.0]
+    assert (sc.duration_s, sc.step_s, sc.final_step, sc.seed, sc.safety_distance_m) == (100.0, 0.02, 5000, 1, 9.0)
+    assert sc.aircraft[0].model.params == {"mass_kg": 200.0, "drag_area_m2": 0.05, "max_thrust_n": 6000.0,
+                                           "max_load_factor": 6.0, "max_bank_deg": 80.0, "min_airspeed_mps": 60.0,
+                                           "min_load_factor": -3.0}
+    # Table 1: x = 0, y = 150/50/−50/−150, z = −50, V = 200 m/s, γ = ψ = 0.01 rad (0.573°)
+    for a, y in zip(sc.aircraft, (150.0, 50.0, -50.0, -150.0)):
+        init = a.initial
+        assert init.position_m == (0.0, y, -50.0)
+        assert init.airspeed_mps == 200.0
+        assert init.flight_path_rad == pytest.approx(0.01, abs=1e-6)
+        assert course_to_yaw(init.course_rad) == pytest.approx(0.01, abs=1e-6)  # ENU heading from the x axis
+
+
+def test_paper_file_formation_obstacle_and_sections():
+    sc = load(PAPER)
+    f = sc.formation
+    assert isinstance(f, FormationChange)
+    assert (f.start_m, f.velocity_mps, f.stage_times_s) == ((0.0, 0.0, 0.0), (200.0, 0.0, 0.0), (0.0, 10.0, 40.0))
+    assert f.time_constant_s == TAU_S
+    assert f.offsets_m["uav2"] == ((0.0, 50.0, 0.0), (0.0, 50.0, 50.0), (0.0, 10.0, 10.0))
+    assert [(o.center_m, o.radius_m) for o in sc.obstacles] == [((6000.0, 50.0, 80.0), 15.0)]
+    assert sc.avoidance.method == "apf_cbf"
+    # The tuned numbers are the file's, each as a float (they are tuned in the file, not here) ...
+    section = {k: float(v) for k, v in PAPER_RAW["collision_avoidance"].items() if k != "method"}
+    assert sc.avoidance.params == section
+    # ... the ones the paper fixes: r_i = 1.5 m and ε_min = 3, ε_max = 5 for pairs (Table 2's "3 5")
+    p = sc.avoidance.params
+    assert (p["aircraft_radius_m"], p["eps_min"], p["eps_max"]) == (1.5, 3.0, 5.0)
+    g = sc.guidance
+    assert g["type"] == "sliding_mode"
+    assert g["surface_per_s"] == (0.5, 0.5, 0.5)  # Λ of Table 2
+    for key in ("position_per_s2", "reaching_per_s"):
+        assert g[key] == tuple(float(v) for v in PAPER_RAW["guidance"][key])
+    o = g["observer"]
+    raw_observer = PAPER_RAW["guidance"]["observer"]
+    assert o["type"] == "fwnn"
+    assert 0.5 < o["exponent"] < 1.0 and o["rules_per_input"] == raw_observer["rules_per_input"]
+    for key in ("position_gain_mps", "velocity_gain_mps2", "exponent", "adaptation_gain_mps3", "leakage_per_s"):
+        assert o[key] == float(raw_observer[key])
+    for key in ("grid_lower_mps", "grid_upper_mps"):
+        assert o[key] == tuple(float(v) for v in raw_observer[key])
+    c = sc.communication
+    assert (c.policy, c.estimator) == ("dynamic", "reference_offset")
+    assert (c.trigger["nu_per_s"], c.trigger["j_gain"]) == (2.0, 0.2)  # ν, J_i of Table 2
+    assert c.trigger == {k: float(v) for k, v in PAPER_RAW["communication"]["triggers"]["dynamic"].items()}
+    assert c.pinning == {"uav1": 1.0, "uav2": 0.0, "uav3": 0.0, "uav4": 0.0}
+    # the directed ring with two in-neighbours: uavK hears uav(K−1) and uav(K−2), cyclically
+    assert {r: {s for s, _ in e} for r, e in c.in_edges.items()} == {
+        "uav1": {"uav4", "uav3"}, "uav2": {"uav1", "uav4"}, "uav3": {"uav2", "uav1"}, "uav4": {"uav3", "uav2"}}
+    assert sc.disturbance.amplitude_mps2 == (3.0, 4.0, 5.0) and sc.disturbance.phase_per_index_rad == pytest.approx(math.pi / 6)
+
+
+@pytest.mark.parametrize("method", ["apf", "none", "apf_cbf"])
+def test_avoidance_override(method):
+    sc = load(PAPER, avoidance=method)
+    assert sc.avoidance.method == method
+    if method == "none":
+        assert sc.avoidance.params == {}
+    else:
+        assert sc.avoidance.params == load(PAPER).avoidance.params  # the same numbers, another method
+    assert sc.guidance == load(PAPER).guidance  # nothing else changes
+
+
+@pytest.mark.parametrize("observer", ["neural", "none", "fwnn"])
+def test_observer_override(observer):
+    sc = load(PAPER, observer=observer)
+    assert sc.guidance["observer"]["type"] == observer
+    if observer != "none":
+        base = {k: v for k, v in load(PAPER).guidance["observer"].items() if k != "type"}
+        assert {k: v for k, v in sc.guidance["observer"].items() if k != "type"} == base
+    assert sc.avoidance == load(PAPER).avoidance
+
+
+@pytest.mark.parametrize("overrides, key", [({"avoidance": "cbf"}, "--avoidance"), ({"observer": "kalman"}, "--observer")])
+def test_unknown_override_values_are_rejected(overrides, key):
+    with pytest.raises(ScenarioError) as err:
+        load(PAPER, **overrides)
+    assert err.value.key == key
+
+
+# ============================================================================ slot references against the file
+
+def file_offset(aircraft: str, t: float) -> np.ndarray:
+    """o(t) from the file's numbers: o_0 before t_1; o_s + (o(t_s) − o_s) e^{−(t − t_s)/τ} from t_s."""
+    f = PAPER_RAW["formation"]
+    times, tau = f["stage_times_s"], f["time_constant_s"]
+    stages = [np.array(o, float) for o in f["offsets_m"][aircraft]]
+    o = stages[0]
+    for s in range(1, len(times)):
+        if t < times[s]:
+            break
+        end = times[s + 1] if s + 1 < len(times) else math.inf
+        o = stages[s] + (o - stages[s]) * math.exp(-(min(t, end) - times[s]) / tau)
+    return o
+
+
+@pytest.mark.parametrize("aircraft", IDS)
+def test_slot_reference_is_the_files_stage_offsets_in_closed_form(aircraft):
+    sc = load(PAPER)
+    ref = slot_reference(sc, sc.spec(aircraft))
+    stages = [np.array(o, float) for o in PAPER_RAW["formation"]["offsets_m"][aircraft]]
+    centre = lambda t: np.array([200.0 * t, 0.0, 0.0])  # noqa: E731 — start (0, 0, 0), 200 m/s east
+    tau = TAU_S
+    # t = 0: on the first offset, flying the formation velocity
+    np.testing.assert_allclose(ref.sample(0.0).position_m, stages[0], atol=1e-12)
+    np.testing.assert_allclose(ref.sample(0.0).velocity_mps, [200.0, 0.0, 0.0], atol=1e-12)
+    # just after 10 s: still at o_0 (continuous), heading for o_1 at (o_1 − o_0)/τ
+    for dt in (0.0, 1e-9, 2.0, 29.0):
+        t = 10.0 + dt
+        expected = stages[1] + (stages[0] - stages[1]) * math.exp(-dt / tau)
+        np.testing.assert_allclose(ref.sample(t).position_m, centre(t) + expected, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(ref.sample(t).position_m, centre(t) + file_offset(aircraft, t), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ref.sample(10.0).velocity_mps - [200.0, 0.0, 0.0], (stages[1] - stages[0]) / tau, atol=1e-12)
+    # just after 40 s: from o(40) = o_1 + (o_0 − o_1) e^{−30/τ} towards o_2
+    o40 = stages[1] + (stages[0] - stages[1]) * math.exp(-30.0 / tau)
+    for dt in (0.0, 1e-9, 3.0, 60.0):
+        t = 40.0 + dt
+        expected = stages[2] + (o40 - stages[2]) * math.exp(-dt / tau)
+        np.testing.assert_allclose(ref.sample(t).position_m, centre(t) + expected, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(ref.sample(t).position_m, centre(t) + file_offset(aircraft, t), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ref.sample(40.0).velocity_mps - [200.0, 0.0, 0.0], (stages[2] - o40) / tau, atol=1e-12)
+    # and each aircraft starts on its slot: the Table 1 position is p_d(0) 50 m below the datum
+    np.testing.assert_allclose(sc.spec(aircraft).initial.position_m, ref.sample(0.0).position_m + [0.0, 0.0, -50.0])
+
+
+def test_slots_form_the_papers_squares():
+    """After the transitions: the 100 m square of stage 2 just before 40 s (to within 100 e^{−30/τ} m), the
+    20 m square long after 40 s (to within 40 e^{−60/τ} m)."""
+    sc = load(PAPER)
+    refs = {a: slot_reference(sc, sc.spec(a)) for a in IDS}
+    late = np.array([refs[a].sample(100.0).position_m[1:] for a in IDS])
+    np.testing.assert_allclose(late, [[10, -10], [10, 10], [-10, 10], [-10, -10]], rtol=0,
+                               atol=(40 + 100 * math.exp(-30 / TAU_S)) * math.exp(-60 / TAU_S) + 1e-9)
+    square = np.array([refs[a].sample(np.nextafter(40.0, 0.0)).position_m[1:] for a in IDS])
+    np.testing.assert_allclose(square, [[50, -50], [50, 50], [-50, 50], [-50, -50]], rtol=0, atol=100 * math.exp(-30 / TAU_S) + 1e-9)
+
+
+# ============================================================================ invalid variants
+
+def _set(path, value):
+    def edit(raw):
+        node = raw
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+    return edit
+
+
+def _explicit(*edges):
+    return _set(["communication", "graph"], {"type": "explicit", "pinned": {"uav1": 1.0},
+                                             "edges": [{"from": a, "to": b} for a, b in edges]})
+
+
+def _kinematic_aircraft(raw):
+    raw["models"]["autopilot"] = copy.deepcopy(DEFAULT_RAW["models"]["autopilot"])
+    raw["aircraft"][2]["model"] = "autopilot"
+
+
+INVALID = [
+    # a chain uav1 → uav2 → uav3 that never reaches uav4
+    ("uav4 unreached", _explicit(("uav1", "uav2"), ("uav2", "uav3"), ("uav4", "uav3")), "communication.graph", ["uav4"]),
+    # edges only into the pinned aircraft: it reaches nobody
+    ("pinned reaches nobody", _explicit(("uav2", "uav1"), ("uav3", "uav1"), ("uav4", "uav1")), "communication.graph",
+     ["uav2", "uav3", "uav4"]),
+    ("nobody pinned", _set(["communication", "graph", "pinned"], {"uav1": 0.0}), "communication.graph.pinned", []),
+    ("empty pinning", _set(["communication", "graph", "pinned"], {}), "communication.graph.pinned", []),
+    ("negative pinning", _set(["communication", "graph", "pinned"], {"uav1": 1.0, "uav2": -1.0}),
+     "communication.graph.pinned.uav2", []),
+    ("kinematic model under sliding mode", _kinematic_aircraft, "uav3.model", []),
+    ("eps_min = eps_max", _set(["collision_avoidance", "eps_min"], 5.0), "collision_avoidance.eps_max", []),
+    ("eps_min > eps_max", _set(["collision_avoidance", "eps_min"], 6.0), "collision_avoidance.eps_max", []),
+    ("obstacle eps_min ≥ eps_max", _set(["collision_avoidance", "obstacle_eps_max"], 3.0), "collision_avoidance.obstacle_eps_max", []),
+    ("obstacle radius 0", _set(["obstacles", 0, "radius_m"], 0.0), "obstacles[0].radius_m", []),
+    ("negative obstacle radius", _set(["obstacles", 0, "radius_m"], -15.0), "obstacles[0].radius_m", []),
+    ("stage times decreasing", _set(["formation", "stage_times_s"], [0.0, 40.0, 10.0]), "formation.stage_times_s", []),
+    ("stage times repeated", _set(["formation", "stage_times_s"], [0.0, 10.0, 10.0]), "formation.stage_times_s", []),
+    ("stage times not from 0", _set(["formation", "stage_times_s"], [1.0, 10.0, 40.0]), "formation.stage_times_s", []),
+    ("offsets one stage short", _set(["formation", "offsets_m", "uav2"], [[0.0, 50.0, 0.0], [0.0, 50.0, 50.0]]),
+     "formation.offsets_m.uav2", []),
+    ("offsets one stage long", _set(["formation", "offsets_m", "uav3"], [[0.0, 0.0, 0.0]] * 4), "formation.offsets_m.uav3", []),
+    ("offset not a vector", _set(["formation", "offsets_m", "uav1", 1], [0.0, 50.0]), "formation.offsets_m.uav1[1].offset", []),
+    ("observer exponent 0.5", _set(["guidance", "observer", "exponent"], 0.5), "guidance.observer.exponent", []),
+    ("observer exponent 1", _set(["guidance", "observer", "exponent"], 1.0), "guidance.observer.exponent", []),
+    ("observer exponent 1.2", _set(["guidance", "observer", "exponent"], 1.2), "guidance.observer.exponent", []),
+    ("positive min load factor", _set(["models", "point_mass", "min_load_factor"], 0.5),
+     "models.point_mass.min_load_factor", []),
+    ("non-positive sliding gain", _set(["guidance", "reaching_per_s"], [2.0, 0.0, 2.0]), "guidance.reaching_per_s", []),
+    ("unknown avoidance method", _set(["collision_avoidance", "method"], "cbf"), "collision_avoidance.method", []),
+    ("zero formation velocity", _set(["formation", "velocity_mps"], [0.0, 0.0, 0.0]), "formation.velocity_mps", []),
+]
+
+
+@pytest.mark.parametrize("edit, key, named", [(e, k, n) for _, e, k, n in INVALID], ids=[n for n, *_ in INVALID])
+def test_invalid_variant_raises_scenario_error_naming_the_key(edit, key, named):
+    with pytest.raises(ScenarioError) as err:
+        resolve_raw(modified(edit))
+    message = str(err.value)
+    assert err.value.key == key
+    assert message.startswith(f"{key} = ") and "expected" in message
+    for aircraft in named:  # the unreached aircraft are named
+        assert aircraft in err.value.expected
+    if named:
+        assert [a for a in IDS if a in err.value.expected.split("reaches")[-1]] == named
+
+
+def test_the_unedited_paper_file_and_a_reaching_explicit_graph_resolve():
+    """The table is meaningful: the file resolves, and so does an explicit chain uav1 → uav2 → uav3 → uav4."""
+    assert resolve_raw(copy.deepcopy(PAPER_RAW)).ids == IDS
+    sc = resolve_raw(modified(_explicit(("uav1", "uav2"), ("uav2", "uav3"), ("uav3", "uav4"))))
+    assert sc.communication.in_edges == {"uav1": (), "uav2": (("uav1", 1.0),), "uav3": (("uav2", 1.0),),
+                                         "uav4": (("uav3", 1.0),)}
+    assert sc.communication.pinning == {"uav1": 1.0, "uav2": 0.0, "uav3": 0.0, "uav4": 0.0}
+    # pinning another aircraft as well that reaches nobody new is fine too
+    sc = resolve_raw(modified(lambda r: r["communication"]["graph"].__setitem__("pinned", {"uav1": 1.0, "uav3": 0.5})))
+    assert sc.communication.pinning == {"uav1": 1.0, "uav2": 0.0, "uav3": 0.5, "uav4": 0.0}
+
+
+def test_fifth_aircraft_without_a_formation_slot_is_rejected():
+    with pytest.raises(ScenarioError) as err:
+        load(PAPER, aircraft=5)
+    assert err.value.key == "formation.offsets_m.uav5"
+    # with a slot for it, the fifth aircraft is generated on it
+    def add_slot(raw):
+        raw["formation"]["offsets_m"]["uav5"] = [[-30.0, 0.0, 0.0], [-30.0, 0.0, 0.0], [-30.0, 0.0, 0.0]]
+    sc = resolve_raw(modified(add_slot), aircraft=5)
+    assert sc.ids == IDS + ("uav5",)
+    assert sc.spec("uav5").initial.position_m == (-30.0, 0.0, 0.0)
+    assert sc.spec("uav5").initial.airspeed_mps == 200.0
+    assert sc.spec("uav5").model.kind == "point_mass"
+
+
+def test_apf_cbf_avoidance_needs_the_sliding_mode_guidance():
+    """The default scenario (reference_tracking guidance) with the paper's collision_avoidance section."""
+    def add_avoidance(raw):
+        raw["collision_avoidance"] = copy.deepcopy(PAPER_RAW["collision_avoidance"])
+    with pytest.raises(ScenarioError) as err:
+        resolve_raw(modified(add_avoidance, base=DEFAULT_RAW))
+    assert err.value.key == "collision_avoidance.method"
+    assert "reference_tracking" in err.value.expected
+    # the plain APF as well; with method none (or --avoidance none) the same file is fine
+    with pytest.raises(ScenarioError, match="collision_avoidance.method"):
+        resolve_raw(modified(add_avoidance, base=DEFAULT_RAW), avoidance="apf")
+    assert resolve_raw(modified(add_avoidance, base=DEFAULT_RAW), avoidance="none").avoidance.method == "none"
