@@ -215,6 +215,8 @@ INVALID = [
     ("eps_min = eps_max", _set(["collision_avoidance", "eps_min"], 5.0), "collision_avoidance.eps_max", []),
     ("eps_min > eps_max", _set(["collision_avoidance", "eps_min"], 6.0), "collision_avoidance.eps_max", []),
     ("obstacle eps_min ≥ eps_max", _set(["collision_avoidance", "obstacle_eps_max"], 3.0), "collision_avoidance.obstacle_eps_max", []),
+    ("eps_min not above 1", _set(["collision_avoidance", "eps_min"], 1.0), "collision_avoidance.eps_min", []),
+    ("obstacle eps_min not above 1", _set(["collision_avoidance", "obstacle_eps_min"], 0.5), "collision_avoidance.obstacle_eps_min", []),
     ("obstacle radius 0", _set(["obstacles", 0, "radius_m"], 0.0), "obstacles[0].radius_m", []),
     ("negative obstacle radius", _set(["obstacles", 0, "radius_m"], -15.0), "obstacles[0].radius_m", []),
     ("stage times decreasing", _set(["formation", "stage_times_s"], [0.0, 40.0, 10.0]), "formation.stage_times_s", []),
