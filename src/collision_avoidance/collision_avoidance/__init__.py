@@ -9,14 +9,14 @@
 - `correction`: Algorithm 1 around either filter: the corrected reference p_ref, v_ref, a_ref.
 """
 from .apf import ApfFilter
-from .correction import CorrectedReference, ReferenceCorrection
+from .correction import CorrectedReference, PassThroughFilter, ReferenceCorrection
 from .potentials import (SafetyMargins, Spheres, firas_gradient, firas_potential, log_potential,
                          log_potential_gradient)
 from .safety_qp import (BarrierSettings, FilterStatus, KinematicLimits, SafetyFilter, VelocityQP, barrier,
                         barrier_gradient, closed_form_single_row, pair_barriers)
 
 __all__ = [
-    "ApfFilter", "BarrierSettings", "CorrectedReference", "ReferenceCorrection", "FilterStatus", "KinematicLimits", "SafetyFilter", "SafetyMargins", "Spheres",
+    "ApfFilter", "BarrierSettings", "CorrectedReference", "PassThroughFilter", "ReferenceCorrection", "FilterStatus", "KinematicLimits", "SafetyFilter", "SafetyMargins", "Spheres",
     "VelocityQP", "barrier", "barrier_gradient", "closed_form_single_row", "firas_gradient", "firas_potential",
     "log_potential", "log_potential_gradient", "pair_barriers",
 ]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .potentials import Spheres
-from .safety_qp import PASS_THROUGH, positive_finite
+from .safety_qp import PASS_THROUGH, FilterStatus, positive_finite
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,20 @@ class CorrectedReference:
     velocity_mps: np.ndarray
     acceleration_mps2: np.ndarray
     corrected: bool  # False: the desired trajectory itself (Algorithm 1's first branch)
+
+
+class PassThroughFilter:
+    """The velocity filter of no collision avoidance: the desired velocity as it is, counted as
+    pass-throughs, so Algorithm 1 without avoidance returns the desired trajectory itself."""
+
+    def __init__(self):
+        self.status = FilterStatus()
+
+    def correct(self, _position_m, desired_velocity_mps, _neighbours, _obstacles, _neighbour_shares=None) -> np.ndarray:
+        self.status.steps += 1
+        self.status.pass_throughs += 1
+        self.status.last = PASS_THROUGH
+        return np.asarray(desired_velocity_mps, float)
 
 
 class ReferenceCorrection:

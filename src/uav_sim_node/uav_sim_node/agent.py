@@ -16,9 +16,8 @@ import numpy as np
 
 from event_comm import (BroadcastGate, BroadcastReport, DynamicTrigger, NeighbourTable, PeriodicTrigger, StaticTrigger,
                         TriggerFunction, estimator_named)
-from collision_avoidance import (ApfFilter, BarrierSettings, FilterStatus, KinematicLimits, ReferenceCorrection, SafetyFilter,
-                                 SafetyMargins, Spheres)
-from collision_avoidance.safety_qp import PASS_THROUGH
+from collision_avoidance import (ApfFilter, BarrierSettings, KinematicLimits, PassThroughFilter, ReferenceCorrection,
+                                 SafetyFilter, SafetyMargins, Spheres)
 from formation_guidance import (FiniteTimeDisturbanceObserver, FormationChangeReference, NeuralNetworkObserver, ObserverGains,
                                 OrbitReference, Reference, ReferenceTracker, SlidingModeGains, SlidingModeTracker, TrackingGains)
 
@@ -148,24 +147,11 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
                              build_observer(g["observer"], kin.position_m, kin.velocity_mps), scenario.step_s)
 
 
-class _Unfiltered:
-    """The velocity filter of `collision_avoidance: none`: the desired velocity as it is."""
-
-    def __init__(self):
-        self.status = FilterStatus()
-
-    def correct(self, _position_m, desired_velocity_mps, _neighbours, _obstacles, _shares=None) -> np.ndarray:
-        self.status.steps += 1
-        self.status.pass_throughs += 1
-        self.status.last = PASS_THROUGH
-        return np.asarray(desired_velocity_mps, float)
-
-
 def build_correction(scenario: Scenario, spec: AircraftSpec, initial_velocity_mps, neighbours: int):
     """(aircraft radius r_i in m, Algorithm 1 around the scenario's filter)."""
     a = scenario.avoidance
     if a.method == "none":
-        return 1.0, ReferenceCorrection(_Unfiltered(), scenario.step_s, 1.0)
+        return 1.0, ReferenceCorrection(PassThroughFilter(), scenario.step_s, 1.0)
     p = a.params
     limits = KinematicLimits(p["max_speed_mps"], p["min_airspeed_mps"], p["max_accel_mps2"], scenario.step_s)
     margins = SafetyMargins(p["eps_min"], p["eps_max"])
