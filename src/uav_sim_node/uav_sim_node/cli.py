@@ -3,7 +3,8 @@
     uavswarm validate FILE [--aircraft N] [--duration S]     exit 0 valid, 2 invalid (message names the key)
     uavswarm sim --scenario FILE [--aircraft N] [--duration S] [--out DIR]   in-process runner
     uavswarm stats RUN [--json]                              numbers out of a recording
-    uavswarm compare RUN RUN ... [--json] [--plots DIR]      several runs as one table (+ trigger plots)
+    uavswarm compare RUN RUN ... [--json] [--plots DIR]      several runs as one table (+ trigger, trajectory, tracking plots)
+    uavswarm observers --scenario FILE [--duration S] [--plots DIR] [--json]   FWNN vs plain-NN observer errors (Fig. 10)
     uavswarm replay RUN [--rate R] [--topics T ...] [--start S] [--stop S] [--wait-for-subscribers N]
     uavswarm recover RUN                                     complete a recording whose recorder was killed
     uavswarm topics                                          the topic table
@@ -58,13 +59,32 @@ def cmd_stats(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .compare import compare, format_table, plot_triggers, to_json
+    from .compare import compare, format_table, plot_paper001, plot_triggers, to_json
 
     result = compare(args.runs)
-    print(to_json(result) if args.json else format_table(result))
+    print(to_json(result) if args.json else format_table(result), flush=True)
     if args.plots:
-        for path in plot_triggers(result, Path(args.plots)):
+        for path in [*plot_triggers(result, Path(args.plots)), *plot_paper001(result, Path(args.plots))]:
             print(f"plot: {path}", file=sys.stderr)
+    return 0
+
+
+def cmd_observers(args) -> int:
+    """Paper 001 Fig. 10 without DDS or recording: the scenario once per observer type, in one loop."""
+    import json
+
+    from .observers import compare_observers, format_observers, to_jsonable
+    from .stats import finite_or_none
+
+    result = compare_observers(args.scenario, duration_s=args.duration)
+    if args.json:
+        print(json.dumps(finite_or_none(to_jsonable(result)), indent=2, allow_nan=False))
+    else:
+        print(format_observers(result))
+    if args.plots:
+        from .plots import plot_observer_errors
+
+        print(f"plot: {plot_observer_errors(result, Path(args.plots))}", file=sys.stderr)
     return 0
 
 
@@ -109,8 +129,15 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="several runs as one table")
     p.add_argument("runs", nargs="+", help="run directories or .mcap files; the first periodic one is the baseline")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--plots", help="write trigger_counts.png and inter_event_intervals.png into this directory")
+    p.add_argument("--plots", help="write trigger_counts.png and inter_event_intervals.png into this directory, and for "
+                                    "formation-change or obstacle scenarios trajectories.png and tracking_error.png")
     p.set_defaults(func=cmd_compare)
+    p = sub.add_parser("observers", help="FWNN vs plain-NN disturbance observer errors (paper 001 Fig. 10), no DDS")
+    p.add_argument("--scenario", required=True, help="scenario YAML file (its guidance needs an observer section)")
+    p.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    p.add_argument("--plots", help="write observer_errors.png into this directory")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_observers)
     p = sub.add_parser("replay", help="republish a recording on its original topics")
     p.add_argument("run")
     p.add_argument("--rate", type=float, default=1.0, help="playback speed factor")

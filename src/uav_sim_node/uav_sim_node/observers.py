@@ -1,0 +1,186 @@
+"""Paper 001 Fig. 10: how well the disturbance observers estimate position, velocity and the unknown
+acceleration, FWNN (the paper's FTFWNBO) against the plain neural network (FTNBO).
+
+No DDS and no recording: the agents are built from the scenario (`agent.build_agent`) and stepped in
+one loop in the in-process runner's order,
+
+    for k = 0..K:  for each aircraft in roster order: advance(k); [errors at t_k]; decide(k) if k < K
+                   then the broadcasts of step k reach the out-neighbours' tables
+
+(the in-process runner round-trips the broadcasts through CDR bytes; here they are handed over as
+they are, which changes nothing but the serialisation). The errors need the truth, which only the
+simulation has: the true position and velocity of the plant and its disturbance w = d(t) (the
+point-mass plant's unknown acceleration is exactly the scenario's disturbance: eq. 3 with E known).
+
+Index convention: `decide(k)` steps the observer from the measurement at t_k to its estimate for
+t_{k+1}. So right after `advance(k)` (plant at t_k) and before `decide(k)` the observer holds its
+estimate for t_k: that is where the errors are taken, for every k = 0..K (at k = 0 the observer's
+initial estimate p̂ = p, v̂ = v, ŵ = 0). A series has K + 1 samples.
+
+Swarm errors as the paper sums them: Γ_x(t) = Σ_i ‖p̂_i − p_i‖ (m), Γ_v = Σ_i ‖v̂_i − v_i‖ (m/s),
+Γ_w = Σ_i ‖ŵ_i − w_i‖ (m/s²).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .agent import build_agent
+from .scenario import Scenario, load
+
+OBSERVER_LABELS = {"fwnn": "FWNN (FTFWNBO)", "neural": "plain NN (FTNBO)"}
+
+# Bounds on the swarm sums, stated per aircraft (×4 in paper 001). The observers start from the
+# measured state (p̂ = p, v̂ = v) and ŵ = 0, so Γ_w starts at Σ|d_i(0)| ≈ 21 m/s² (|d_i| ≤ 7.1 m/s²),
+# while Γ_x and Γ_v start at 0 and only rise in the transients. The bounds sit at about two to three
+# times the steady level the paper-001 scenario reaches (Γ_x ≈ 0.005 m, Γ_v ≈ 0.2 m/s, Γ_w ≈ 0.8 m/s²
+# summed): 0.0025 m, 0.1 m/s and 0.5 m/s² per aircraft, i.e. 0.01 m, 0.4 m/s, 2 m/s² for four.
+PER_AIRCRAFT_BOUNDS = {"position_m": 0.0025, "velocity_mps": 0.1, "disturbance_mps2": 0.5}
+STEADY_WINDOW_S = 20.0
+HOLD_S = 5.0
+
+
+@dataclass
+class ObserverSeries:
+    """Γ_x, Γ_v, Γ_w of one observer type at t_k, k = 0..K, summed over the aircraft, and per aircraft."""
+
+    observer: str
+    t_s: np.ndarray
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    disturbance_mps2: np.ndarray
+    per_aircraft: dict = field(default_factory=dict)  # id -> (K+1, 3) array of Γ_x, Γ_v, Γ_w
+
+    def errors(self, name: str) -> np.ndarray:
+        return getattr(self, name)
+
+
+def observer_series(scenario: Scenario) -> ObserverSeries:
+    """Run the scenario in one loop and return the observer errors at every step (see module doc)."""
+    agents = [build_agent(scenario, a) for a in scenario.ids]
+    for agent in agents:
+        if getattr(agent.guidance, "observer", None) is None:
+            raise ValueError(f"{agent.id}: the scenario's guidance has no disturbance observer (guidance.observer.type: none)")
+    by_id = {a.id: a for a in agents}
+    out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
+    final = scenario.final_step
+    errors = np.zeros((len(agents), final + 1, 3))
+    for k in range(final + 1):
+        reports = []
+        for i, agent in enumerate(agents):
+            agent.advance(k)
+            t = agent.time_of(k)
+            kin = agent.kinematics()
+            e = agent.guidance.observer.estimation_errors(kin.position_m, kin.velocity_mps, agent.plant.disturbance(t))
+            errors[i, k] = (e.position_m, e.velocity_mps, e.disturbance_mps2)
+            if k < final:
+                report = agent.decide(k)
+                if report is not None:
+                    reports.append(report)
+        for report in reports:
+            for receiver in out_neighbours[report.sender]:
+                by_id[receiver].neighbours.receive(report)
+    total = errors.sum(axis=0)
+    return ObserverSeries(scenario.guidance["observer"]["type"], np.arange(final + 1) * scenario.step_s,
+                          total[:, 0], total[:, 1], total[:, 2], {a.id: errors[i] for i, a in enumerate(agents)})
+
+
+def bounds_for(aircraft_count: int) -> dict[str, float]:
+    """The bounds on the swarm sums: PER_AIRCRAFT_BOUNDS times the number of aircraft."""
+    return {k: v * aircraft_count for k, v in PER_AIRCRAFT_BOUNDS.items()}
+
+
+def settling_time(t_s: np.ndarray, values: np.ndarray, bound: float) -> float | None:
+    """The first time after which `values` stay below `bound` to the end; None if the last sample is not below."""
+    above = np.nonzero(~(np.asarray(values) < bound))[0]
+    if above.size == 0:
+        return float(t_s[0])
+    if above[-1] == len(values) - 1:
+        return None
+    return float(t_s[above[-1] + 1])
+
+
+def first_settled(t_s: np.ndarray, values: np.ndarray, bound: float, hold_s: float = HOLD_S) -> float | None:
+    """The first time from which `values` stay below `bound` for at least `hold_s` (or to the end of
+    the run, if that comes first); None if never. Unlike `settling_time`, a later excursion above
+    the bound (the obstacle pass, say) does not move it."""
+    t_s, below = np.asarray(t_s), np.asarray(values) < bound
+    start = None
+    for i, ok in enumerate(below):
+        if not ok:
+            start = None
+            continue
+        if start is None:
+            start = i
+        if t_s[i] - t_s[start] >= hold_s or i == len(below) - 1:
+            return float(t_s[start])
+    return None
+
+
+def summarise(series: ObserverSeries, bounds: dict[str, float], window_s: float = STEADY_WINDOW_S) -> dict:
+    """Per error: its bound, the time after which it stays below it to the end, the first time it
+    stays below it for HOLD_S, the peak after that, the overall peak, and the mean over the last
+    `window_s` seconds (the whole run when shorter)."""
+    t = series.t_s
+    steady = t >= t[-1] - window_s
+    out = {}
+    for name in ("position_m", "velocity_mps", "disturbance_mps2"):
+        values = series.errors(name)
+        first = first_settled(t, values, bounds[name])
+        out[name] = {"bound": bounds[name], "below_bound_after_s": settling_time(t, values, bounds[name]),
+                     "first_settled_s": first,
+                     "peak_after_first_settled": None if first is None else float(values[t >= first].max()),
+                     "peak": float(values.max()), "steady_mean": float(values[steady].mean()),
+                     "final": float(values[-1])}
+    return out
+
+
+def compare_observers(path, duration_s: float | None = None, observers=("fwnn", "neural")) -> dict:
+    """Both observer types on one scenario file: {"series": {type: ObserverSeries}, "summary": ..., ...}."""
+    series = {}
+    aircraft = None
+    for kind in observers:
+        scenario = load(path, duration_s=duration_s, observer=kind)
+        aircraft = len(scenario.ids)
+        series[kind] = observer_series(scenario)
+    bounds = bounds_for(aircraft)
+    return {"scenario": str(path), "aircraft_count": aircraft, "duration_s": float(series[observers[0]].t_s[-1]),
+            "bounds": bounds, "steady_window_s": STEADY_WINDOW_S,
+            "summary": {k: summarise(s, bounds) for k, s in series.items()}, "series": series}
+
+
+ERROR_NAMES = {"position_m": ("Γ_x", "m"), "velocity_mps": ("Γ_v", "m/s"), "disturbance_mps2": ("Γ_w", "m/s²")}
+
+
+def format_observers(result: dict) -> str:
+    n = result["aircraft_count"]
+    lines = [f"scenario      {result['scenario']}  ({n} aircraft, {result['duration_s']:g} s simulated)",
+             "errors        summed over the aircraft (paper 001 Fig. 10): Γ_x = Σ|p̂−p|, Γ_v = Σ|v̂−v|, Γ_w = Σ|ŵ−w|",
+             f"bounds        {', '.join(f'{ERROR_NAMES[k][0]} < {v:g} {ERROR_NAMES[k][1]}' for k, v in result['bounds'].items())} "
+             f"({', '.join(f'{v:g}' for v in PER_AIRCRAFT_BOUNDS.values())} per aircraft)",
+             f"columns       below from: stays below the bound from then to the end; first settled: first time it stays "
+             f"below for {HOLD_S:g} s, peak after: the largest value from then on; steady: mean over the last "
+             f"{result['steady_window_s']:g} s",
+             "",
+             f"{'observer':<18}{'error':<7}{'bound':>10}{'below from s':>14}{'first settled s':>17}{'peak after':>12}"
+             f"{'steady':>10}{'peak':>10}"]
+
+    def fmt(v, spec):
+        return "never" if v is None else format(v, spec)
+
+    for kind, summary in result["summary"].items():
+        for name, e in summary.items():
+            symbol, unit = ERROR_NAMES[name]
+            lines.append(f"{OBSERVER_LABELS.get(kind, kind):<18}{symbol:<7}{format(e['bound'], 'g') + ' ' + unit:>10}"
+                         f"{fmt(e['below_bound_after_s'], '.2f'):>14}{fmt(e['first_settled_s'], '.2f'):>17}"
+                         f"{fmt(e['peak_after_first_settled'], '.4g'):>12}{e['steady_mean']:>10.4g}{e['peak']:>10.4g}")
+    return "\n".join(lines)
+
+
+def to_jsonable(result: dict, with_series: bool = False) -> dict:
+    out = {k: v for k, v in result.items() if k != "series"}
+    if with_series:
+        out["series"] = {k: {"t_s": s.t_s.tolist(), "position_m": s.position_m.tolist(), "velocity_mps": s.velocity_mps.tolist(),
+                             "disturbance_mps2": s.disturbance_mps2.tolist()} for k, s in result["series"].items()}
+    return out

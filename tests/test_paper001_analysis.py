@@ -1,0 +1,262 @@
+"""Paper 001 analysis (§4, Figs. 10-13): the avoidance and path metrics of `stats`, the APF-CBF vs APF
+comparison with its figures, and the observer errors of Fig. 10.
+
+Two in-process runs of paper001_formation.yaml (no DDS) cut to 36 s, which contains the obstacle
+pass (t ≈ 29-31 s): APF-CBF and the plain-APF baseline. The metric helpers are checked against
+closed forms on synthetic tracks (a circle flown at constant speed, a straight pass of the obstacle).
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from conftest import REPO
+from uav_sim_node import cli
+from uav_sim_node.observers import bounds_for, compare_observers, observer_series, settling_time
+from uav_sim_node.plots import plot_observer_errors
+from uav_sim_node.ros.insim import run_inprocess
+from uav_sim_node.scenario import load
+from uav_sim_node.stats import (FlownPath, avoidance_metrics, curvature_per_m, deviation_stats, jerk_integral_m2ps5, jerk_mps3,
+                                run_stats, tracking_error_norm)
+
+SCENARIO = REPO / "ros_ws" / "config" / "paper001_formation.yaml"
+DURATION_S = 36.0  # the obstacle is passed around t = 29-31 s
+METHODS = ("apf_cbf", "apf")
+PER_AIRCRAFT_KEYS = ("obstacle_clearance_m", "obstacle_min_safe_m", "max_curvature_per_m", "jerk_integral_m2ps5",
+                     "avoidance_deviation_max_m", "avoidance_deviation_rms_m")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper001")
+    dirs = {}
+    for method in METHODS:
+        dirs[method] = run_inprocess(load(SCENARIO, duration_s=DURATION_S, avoidance=method), out / method)
+    return dirs
+
+
+@pytest.fixture(scope="module")
+def stats(runs):
+    return {method: run_stats(run) for method, run in runs.items()}
+
+
+# ----------------------------------------------------------------------------- closed forms
+
+def circle(radius_m=1000.0, speed_mps=200.0, step_s=0.02, duration_s=20.0):
+    t = np.arange(0.0, duration_s + 0.5 * step_s, step_s)
+    w = speed_mps / radius_m
+    position = np.stack([radius_m * np.cos(w * t), radius_m * np.sin(w * t), np.full_like(t, 80.0)], axis=1)
+    velocity = np.stack([-speed_mps * np.sin(w * t), speed_mps * np.cos(w * t), np.zeros_like(t)], axis=1)
+    return t, position, velocity
+
+
+def test_curvature_of_a_circle_is_one_over_its_radius():
+    for radius in (300.0, 1000.0, 5000.0):
+        t, _p, v = circle(radius_m=radius)
+        kappa = curvature_per_m(t, v)
+        # central differences inside: a = ω² R sin(ωh)/(ωh), i.e. a relative error ≈ (ωh)²/6
+        x = 200.0 / radius * 0.02
+        assert np.allclose(kappa[1:-1], math.sin(x) / x / radius, rtol=1e-9)
+        assert np.allclose(kappa[1:-1], 1.0 / radius, rtol=1e-4)
+        assert abs(kappa[0] - 1.0 / radius) < 1e-2 / radius
+
+
+def test_curvature_and_jerk_of_a_straight_accelerating_path_are_zero():
+    t = np.arange(0.0, 10.0, 0.02)
+    v = np.stack([200.0 + 3.0 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    assert np.allclose(curvature_per_m(t, v), 0.0)
+    assert jerk_integral_m2ps5(t, v) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_jerk_of_a_circle_matches_the_closed_form():
+    """|j| = V³/R² on a circle; ∫|j|²dt by the midpoint rule over the interior samples covers T − dt."""
+    radius, speed, step, duration = 1000.0, 200.0, 0.02, 20.0
+    t, _p, v = circle(radius, speed, step, duration)
+    _stamps, j = jerk_mps3(t, v)
+    assert np.allclose(np.linalg.norm(j, axis=1), speed**3 / radius**2, rtol=1e-5)
+    expected = (speed**3 / radius**2) ** 2 * (duration - step)
+    assert jerk_integral_m2ps5(t, v) == pytest.approx(expected, rel=1e-5)
+    # a window keeps only its interior samples
+    window = t < 10.0
+    assert jerk_integral_m2ps5(t, v, window) == pytest.approx((speed**3 / radius**2) ** 2 * (10.0 - step), rel=1e-4)
+
+
+def test_deviation_over_a_window():
+    t = np.linspace(0.0, 10.0, 501)
+    desired = np.stack([200.0 * t, np.zeros_like(t), np.zeros_like(t)], axis=1)
+    offset = 4.0 * np.sin(2.0 * math.pi * t / 10.0)  # one full period over the run
+    flown = desired + np.stack([np.zeros_like(t), offset, np.zeros_like(t)], axis=1)
+    window = (t >= 0.0) & (t < 10.0)
+    maximum, rms = deviation_stats(flown, desired, window)
+    assert maximum == pytest.approx(4.0, rel=1e-3)
+    assert rms == pytest.approx(4.0 / math.sqrt(2.0), rel=1e-2)
+    assert deviation_stats(flown, desired, np.zeros_like(t, bool)) == (None, None)
+
+
+def straight_pass(offset_m: float, y_m: float, shift=(0.0, 0.0, 0.0)) -> FlownPath:
+    """A straight pass below the obstacle at (6000, 50, 80) at 200 m/s, closest at t = 30 s."""
+    t = np.arange(0.0, 36.0 + 1e-9, 0.02)
+    p = np.stack([200.0 * t, np.full_like(t, y_m), np.full_like(t, 80.0 - offset_m)], axis=1)
+    v = np.tile([200.0, 0.0, 0.0], (len(t), 1))
+    return FlownPath(t, p, v, p + np.asarray(shift))
+
+
+def test_avoidance_metrics_on_synthetic_passes():
+    scenario = load(SCENARIO, duration_s=DURATION_S)
+    p = scenario.avoidance.params
+    reach = p["obstacle_eps_max"] * (p["aircraft_radius_m"] + 15.0)  # r̄ = 495 m
+    paths = {"uav1": straight_pass(60.0, 50.0, shift=(0.0, 0.0, 10.0)),  # 60 m below: outside r_min = 49.5 m
+             "uav2": straight_pass(40.0, 50.0, shift=(0.0, 3.0, 4.0))}  # 40 m below: inside it
+    # uav2 flies 20 m above uav1, beyond the pairs' r̄_ij = 15 m: only the obstacle opens the window
+    metrics, violations = avoidance_metrics(scenario, paths)
+    m1, m2 = metrics["uav1"], metrics["uav2"]
+    assert m1["obstacle_clearance_m"] == pytest.approx(60.0) and m1["obstacle_clearance_t_s"] == pytest.approx(30.0)
+    assert m1["obstacle_min_safe_m"] == pytest.approx(p["obstacle_eps_min"] * (p["aircraft_radius_m"] + 15.0)) == pytest.approx(49.5)
+    assert m2["obstacle_clearance_m"] == pytest.approx(40.0)
+    assert violations == 1
+    half_window = math.sqrt(reach**2 - 60.0**2) / 200.0
+    assert m1["avoidance_window_s"] == pytest.approx(2.0 * half_window, abs=0.03)
+    assert m1["avoidance_deviation_max_m"] == pytest.approx(10.0) and m1["avoidance_deviation_rms_m"] == pytest.approx(10.0)
+    assert m2["avoidance_deviation_max_m"] == pytest.approx(5.0) and m2["avoidance_deviation_rms_m"] == pytest.approx(5.0)
+    assert m1["max_curvature_per_m"] == pytest.approx(0.0, abs=1e-12) and m1["jerk_integral_m2ps5"] == pytest.approx(0.0, abs=1e-9)
+    # Fig. 11 series: sqrt(10² + 5²) at every shared stamp
+    t, norm = tracking_error_norm(scenario, paths)
+    assert len(t) == len(paths["uav1"].stamps_s) and np.allclose(norm, math.sqrt(125.0))
+
+
+def test_pair_proximity_opens_the_window():
+    scenario = load(SCENARIO, duration_s=DURATION_S)
+    far = straight_pass(-2000.0, 50.0, shift=(0.0, 0.0, 2.0))  # 2 km above the obstacle: never near it
+    near = straight_pass(-2000.0, 60.0, shift=(0.0, 0.0, 1.0))  # 10 m beside it: inside r̄_ij = 15 m all along
+    metrics, violations = avoidance_metrics(scenario, {"uav1": far, "uav2": near})
+    assert violations == 0
+    assert metrics["uav1"]["avoidance_window_s"] == pytest.approx(len(far.stamps_s) * scenario.step_s)
+    assert metrics["uav1"]["avoidance_deviation_max_m"] == pytest.approx(2.0)
+    assert metrics["uav2"]["avoidance_deviation_rms_m"] == pytest.approx(1.0)
+
+
+# ----------------------------------------------------------------------------- recorded runs
+
+def test_stats_of_the_recorded_runs_are_finite(stats):
+    scenario = load(SCENARIO)
+    p = scenario.avoidance.params
+    min_safe = p["obstacle_eps_min"] * (p["aircraft_radius_m"] + scenario.obstacles[0].radius_m)
+    for method, s in stats.items():
+        assert s["avoidance"] == method and s["formation"] == "formation_change"
+        assert s["obstacles"][0]["min_safe_m"] == pytest.approx(min_safe)
+        assert s["obstacle_violations"] is not None
+        for aircraft, a in s["aircraft"].items():
+            for key in PER_AIRCRAFT_KEYS:
+                assert a[key] is not None and math.isfinite(a[key]), (method, aircraft, key, a[key])
+            assert a["obstacle_min_safe_m"] == pytest.approx(min_safe)
+            assert a["avoidance_window_s"] > 1.0  # the obstacle's r̄ = 495 m is crossed in ~5 s
+            assert 25.0 < a["obstacle_clearance_t_s"] < 33.0
+            assert 0.0 < a["max_curvature_per_m"] < 0.01  # under 6 g at 200 m/s: κ ≤ 60/200² = 1.5e-3
+            assert a["jerk_integral_m2ps5"] > 0.0
+            assert a["tracking_rms_m"] > 0.0  # the existing keys stay
+
+
+def test_recorded_velocity_is_the_world_frame_velocity(runs):
+    """The Odometry twist is rotated back to ENU: it agrees with the derivative of the positions."""
+    from uav_sim_node.stats import flown_paths, load_run
+
+    scenario = load(SCENARIO, duration_s=DURATION_S, avoidance="apf_cbf")
+    _counts, tracks, _b, _d = load_run(runs["apf_cbf"])
+    for aircraft, path in flown_paths(scenario, tracks).items():
+        dpdt = np.gradient(path.positions_m, path.stamps_s, axis=0)
+        assert np.median(np.linalg.norm(dpdt - path.velocities_mps, axis=1)) < 0.5, aircraft
+        assert np.all(np.abs(np.linalg.norm(path.velocities_mps, axis=1) - 200.0) < 30.0), aircraft
+
+
+def test_apf_cbf_keeps_the_obstacle_clearance(stats):
+    s = stats["apf_cbf"]
+    for aircraft, a in s["aircraft"].items():
+        assert a["obstacle_clearance_m"] > a["obstacle_min_safe_m"], (aircraft, a["obstacle_clearance_m"])
+    assert s["obstacle_violations"] == 0
+    assert s["collisions"] == 0
+
+
+def test_guidance_counters_are_read(stats):
+    for method, s in stats.items():
+        for a in s["aircraft"].values():
+            assert ("qp_solves" in a) and ("qp_fallbacks" in a)
+            if a["qp_solves"] is not None:
+                assert 0 <= a["qp_fallbacks"] <= a["qp_solves"]
+    assert stats["apf"]["qp_solves_total"] in (0, None)  # the APF baseline solves no QP
+
+
+def test_compare_table_verdict_and_plots(runs, tmp_path, capsys):
+    plots = tmp_path / "plots"
+    assert cli.main(["compare", str(runs["apf_cbf"]), str(runs["apf"]), "--plots", str(plots)]) == 0
+    table = capsys.readouterr().out
+    assert re.search(r"^\S+\s+apf_cbf\s", table, re.M) and re.search(r"^\S+\s+apf\s", table, re.M)
+    assert "APF-CBF vs APF" in table and "min obstacle clearance" in table and "QP fallbacks" in table
+    assert "reduct %" in table  # the trigger table stays
+    for png in ("trajectories.png", "tracking_error.png", "trigger_counts.png", "inter_event_intervals.png"):
+        data = (plots / png).read_bytes()
+        assert data.startswith(b"\x89PNG") and len(data) > 10_000, png
+    assert cli.main(["compare", str(runs["apf_cbf"]), str(runs["apf"]), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert {r["avoidance"] for r in result["rows"]} == set(METHODS)
+    verdict = result["verdict"][0]
+    assert verdict["reference"] == "apf_cbf" and verdict["other"] == "apf"
+    clearance = next(m for m in verdict["metrics"] if m["metric"] == "min obstacle clearance")
+    assert clearance["better"] == ("apf_cbf" if clearance["apf_cbf"] > clearance["apf"] else "apf")
+    for row in result["rows"]:
+        for key in ("obstacle_clearance_m", "avoidance_deviation_max_m", "max_curvature_per_m", "jerk_integral_m2ps5"):
+            assert row[key] is not None and math.isfinite(row[key]), (row["avoidance"], row["aircraft"], key)
+
+
+# ----------------------------------------------------------------------------- Fig. 10: observers
+
+@pytest.fixture(scope="module")
+def observers():
+    return compare_observers(SCENARIO, duration_s=10.0)
+
+
+def test_observer_series_shape_and_start(observers):
+    scenario = load(SCENARIO, duration_s=10.0, observer="fwnn")
+    steps = scenario.final_step + 1
+    for kind in ("fwnn", "neural"):
+        s = observers["series"][kind]
+        assert s.observer == kind
+        for values in (s.t_s, s.position_m, s.velocity_mps, s.disturbance_mps2):
+            assert values.shape == (steps,) and np.all(np.isfinite(values))
+        assert s.t_s[-1] == pytest.approx(10.0)
+        # k = 0: the observer starts at the measured state, ŵ = 0: Γ_w(0) = Σ_i |d_i(0)|
+        assert s.position_m[0] == 0.0 and s.velocity_mps[0] == 0.0
+        from uav_sim_node.agent import build_plant
+
+        w0 = sum(np.linalg.norm(build_plant(spec, scenario).disturbance(0.0)) for spec in scenario.aircraft)
+        assert s.disturbance_mps2[0] == pytest.approx(w0)
+        assert set(s.per_aircraft) == set(scenario.ids)
+
+
+def test_fwnn_disturbance_error_settles_below_its_bound(observers):
+    bound = bounds_for(4)["disturbance_mps2"]
+    assert bound == pytest.approx(2.0)
+    s = observers["series"]["fwnn"]
+    settled = settling_time(s.t_s, s.disturbance_mps2, bound)
+    assert settled is not None and settled < 5.0, settled
+    assert observers["summary"]["fwnn"]["disturbance_mps2"]["below_bound_after_s"] == settled
+    assert np.mean(s.disturbance_mps2[s.t_s > 5.0]) < 0.1 * s.disturbance_mps2[0]
+    # the plain network converges too (both observers share one loop gain)
+    assert settling_time(observers["series"]["neural"].t_s, observers["series"]["neural"].disturbance_mps2, bound) is not None
+
+
+def test_observer_plot_and_cli(observers, tmp_path, capsys):
+    png = plot_observer_errors(observers, tmp_path)
+    data = png.read_bytes()
+    assert png.name == "observer_errors.png" and data.startswith(b"\x89PNG") and len(data) > 10_000
+    assert cli.main(["observers", "--scenario", str(SCENARIO), "--duration", "1", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert set(result["summary"]) == {"fwnn", "neural"} and result["bounds"]["disturbance_mps2"] == pytest.approx(2.0)
+
+
+def test_observer_series_needs_an_observer():
+    with pytest.raises(ValueError, match="observer"):
+        observer_series(load(SCENARIO, duration_s=0.1, observer="none"))
