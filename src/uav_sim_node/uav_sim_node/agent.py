@@ -137,7 +137,7 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
     hears_me = set(scenario.out_neighbours(spec.id))
     shares = {s: 0.5 if s in hears_me else 1.0 for s, _ in in_edges}  # a deaf neighbour does not avoid: take it all
     kin = plant.kinematics(state)
-    radius_m, correction = build_correction(scenario, spec, kin.velocity_mps, len(in_edges))
+    radius_m, correction = build_correction(scenario, kin.velocity_mps, len(in_edges))
     tracker = SlidingModeTracker(SlidingModeGains(g["surface_per_s"], g["position_per_s2"], g["reaching_per_s"]),
                                  comm.pinning[spec.id])
     obstacles = Spheres(np.array([o.center_m for o in scenario.obstacles]).reshape(-1, 3),
@@ -147,8 +147,9 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
                              build_observer(g["observer"], kin.position_m, kin.velocity_mps), scenario.step_s)
 
 
-def build_correction(scenario: Scenario, spec: AircraftSpec, initial_velocity_mps, neighbours: int):
-    """(aircraft radius r_i in m, Algorithm 1 around the scenario's filter)."""
+def build_correction(scenario: Scenario, initial_velocity_mps, neighbours: int):
+    """(aircraft radius r_i in m, Algorithm 1 around the scenario's filter). Without avoidance
+    the radius is only a valid size for the neighbour spheres, which no filter then reads."""
     a = scenario.avoidance
     if a.method == "none":
         return 1.0, ReferenceCorrection(PassThroughFilter(), scenario.step_s, 1.0)
