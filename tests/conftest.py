@@ -119,3 +119,14 @@ def by_topic(run: Path) -> dict[str, list[np.ndarray]]:
         if topic.startswith("/uav") and not topic.endswith("/diagnostics"):
             out[topic].append(numeric(type_name, data))
     return out
+
+
+def guidance_statuses(run: Path) -> dict[str, list[tuple[float, dict[str, str]]]]:
+    """Every `uavK/guidance` diagnostics status of a recording: aircraft → [(t_s, key → value)]."""
+    out = defaultdict(list)
+    for topic, type_name, t_ns, data in read_raw(run):
+        if topic.endswith("/diagnostics"):
+            for status in wire.deserialize_message(data, wire.message_class(type_name)).status:
+                if status.name.endswith("/guidance"):
+                    out[status.name.split("/")[0]].append((t_ns * 1e-9, {kv.key: kv.value for kv in status.values}))
+    return dict(out)

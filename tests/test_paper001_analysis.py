@@ -204,7 +204,14 @@ def test_compare_table_verdict_and_plots(runs, tmp_path, capsys):
     assert {r["avoidance"] for r in result["rows"]} == set(METHODS)
     verdict = result["verdict"][0]
     assert verdict["reference"] == "apf_cbf" and verdict["other"] == "apf"
-    clearance = next(m for m in verdict["metrics"] if m["metric"] == "min obstacle clearance")
+    metric = {m["metric"]: m for m in verdict["metrics"]}
+    # The README's claims on the paper-001 scenario: both methods clear the obstacle, APF-CBF
+    # deviates less from p_d during the avoidance and curves less there.
+    assert all(row["obstacle_violations"] == 0 for row in result["rows"])
+    for name in ("max avoidance deviation", "avoidance deviation rms", "max curvature in window"):
+        m = metric[name]
+        assert m["better"] == "apf_cbf" and m["apf_cbf"] < m["apf"], m
+    clearance = metric["min obstacle clearance"]
     assert clearance["better"] == ("apf_cbf" if clearance["apf_cbf"] > clearance["apf"] else "apf")
     for row in result["rows"]:
         for key in ("obstacle_clearance_m", "avoidance_deviation_max_m", "max_curvature_per_m", "jerk_integral_m2ps5"):

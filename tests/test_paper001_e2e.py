@@ -21,10 +21,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import BIN, PAPER001_SCENARIO, Processes, by_topic, only_run_dir, run_swarm
-from uav_sim_node.agent import slot_reference
-from uav_sim_node.recording import read_raw
-from uav_sim_node.ros import wire
+from conftest import BIN, PAPER001_SCENARIO, Processes, by_topic, guidance_statuses, only_run_dir, run_swarm
 from uav_sim_node.domain import claim, release
 from uav_sim_node.scenario import load
 
@@ -62,16 +59,6 @@ def inprocess_run(tmp_path_factory):
     return out / "ip"
 
 
-def guidance_diagnostics(run) -> dict[str, dict[str, str]]:
-    last = {}
-    for topic, type_name, _t, data in read_raw(run):
-        if topic.endswith("/diagnostics"):
-            for status in wire.deserialize_message(data, wire.message_class(type_name)).status:
-                if status.name.endswith("/guidance"):
-                    last[status.name.split("/")[0]] = {kv.key: kv.value for kv in status.values}
-    return last
-
-
 def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run, scenario):
     distributed, local = by_topic(lockstep_run), by_topic(inprocess_run)
     assert sorted(distributed) == sorted(local)
@@ -82,7 +69,7 @@ def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run, scenario
         assert len(distributed[topic]) == len(local[topic]), topic
         worst = max(float(np.max(np.abs(a - b))) for a, b in zip(distributed[topic], local[topic]))
         assert worst <= 1e-9, f"{topic}: lockstep and in-process differ by {worst}"
-    assert guidance_diagnostics(lockstep_run) == guidance_diagnostics(inprocess_run)
+    assert guidance_statuses(lockstep_run) == guidance_statuses(inprocess_run)
 
 
 def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, scenario):
@@ -100,7 +87,7 @@ def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, sce
     assert min(clearance.values()) > obstacle_minimum, clearance
     assert clearance["uav2"] < 100.0  # the obstacle was on uav2's way: it had to avoid it
     for a in IDS:
-        reference = slot_reference(scenario, scenario.spec(a))
+        reference = scenario.desired_trajectory(a)
         errors = np.array([np.linalg.norm(x - reference.sample(t).position_m) for t, x in zip(times, positions[a])])
         for start, end in CONVERGED_WINDOWS_S:
             window = (times >= start) & (times <= end)
@@ -108,10 +95,15 @@ def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, sce
 
 
 def test_qp_outcomes_are_reported(inprocess_run, scenario):
-    diagnostics = guidance_diagnostics(inprocess_run)
-    assert set(diagnostics) == set(IDS)
-    for a, g in diagnostics.items():
-        assert int(g["filter_steps"]) == scenario.final_step
-        assert int(g["pass_throughs"]) + int(g["qp_solves"]) <= int(g["filter_steps"])
-        assert 0 <= int(g["qp_fallbacks"]) <= int(g["qp_solves"])
-    assert int(diagnostics["uav2"]["qp_solves"]) > 0  # uav2 corrected its reference around the obstacle
+    """Counted in the diagnostics, consistent, and (as the README says) the fallbacks all fall in
+    the obstacle pass: none before 27 s, none after 35 s."""
+    statuses = guidance_statuses(inprocess_run)
+    assert set(statuses) == set(IDS)
+    for a, series in statuses.items():
+        last = series[-1][1]
+        assert int(last["filter_steps"]) == scenario.final_step
+        assert int(last["pass_throughs"]) + int(last["qp_solves"]) <= int(last["filter_steps"])
+        assert 0 <= int(last["qp_fallbacks"]) <= int(last["qp_solves"])
+        fallbacks = {round(t): int(values["qp_fallbacks"]) for t, values in series}
+        assert fallbacks[27] == 0 and fallbacks[35] == int(last["qp_fallbacks"]), (a, fallbacks)
+    assert int(statuses["uav2"][-1][1]["qp_solves"]) > 0  # uav2 corrected its reference around the obstacle

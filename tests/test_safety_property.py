@@ -10,9 +10,10 @@ every other (complete graph) and tracks its own reference (all pinned).
 Invariant (issue: "no aircraft pair comes closer than r̲_ij and no aircraft closer to an
 obstacle than r̲_ik while the QP is feasible"): in a run where no safety QP of any aircraft fell
 back (every step's QP solved or passed through), every pair keeps d_ij ≥ r̲_ij and every aircraft
-d_ik ≥ r̲_ik at every recorded state. Runs with fallbacks are not hidden: whenever a distance
-falls below its r̲, the recording's own diagnostics must report fallbacks; each case's outcome
-is a hypothesis event (`pytest --hypothesis-show-statistics` lists them).
+d_ik ≥ r̲_ik at every recorded state. Runs with fallbacks are not hidden: a distance below its r̲
+must follow, within EXCUSE_S, a fallback that the recording's own diagnostics report for an
+aircraft involved (one of the pair; the aircraft at the obstacle); each case's outcome is a
+hypothesis event (`pytest --hypothesis-show-statistics` lists them).
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ import yaml
 from hypothesis import HealthCheck, event, given, note, settings
 from hypothesis import strategies as st
 
-from conftest import REPO
+from conftest import REPO, guidance_statuses
 from uav_sim_node.recording import read_raw
 from uav_sim_node.ros import wire
 from uav_sim_node.ros.insim import run_inprocess
@@ -34,6 +35,8 @@ IDS = ("uav1", "uav2", "uav3", "uav4")
 DURATION_S = 14.0
 SWITCH_S = 2.0
 OBSTACLE_X_M = 1600.0
+EXCUSE_S = 2.0
+"""A violation counts as explained by a fallback of an aircraft involved within this time before it."""
 
 GRID_M = ((-20.0, -20.0), (-20.0, 20.0), (20.0, -20.0), (20.0, 20.0))
 offsets = st.tuples(st.floats(-8.0, 8.0), st.floats(-8.0, 8.0))
@@ -64,18 +67,25 @@ def case_scenario(slots, permutation, jitter, obstacle) -> str:
 
 
 def recorded(run_dir):
-    """Positions per aircraft (one per step) and each aircraft's last guidance diagnostics."""
-    positions = {a: [] for a in IDS}
-    guidance = {}
-    for topic, type_name, _t, data in read_raw(run_dir):
+    """Times, positions per aircraft (one per step) and each aircraft's cumulative QP fallbacks
+    as its diagnostics report them, [(t, fallbacks)] once a second."""
+    times, positions = [], {a: [] for a in IDS}
+    for topic, type_name, t_ns, data in read_raw(run_dir):
         aircraft, _, leaf = topic.strip("/").partition("/")
         if leaf == "state":
             positions[aircraft].append(wire.position(wire.deserialize_message(data, wire.message_class(type_name))))
-        elif leaf == "diagnostics":
-            for status in wire.deserialize_message(data, wire.message_class(type_name)).status:
-                if status.name.endswith("/guidance"):
-                    guidance[status.name.split("/")[0]] = {kv.key: kv.value for kv in status.values}
-    return {a: np.array(p) for a, p in positions.items()}, guidance
+            if aircraft == IDS[0]:
+                times.append(t_ns * 1e-9)
+    fallbacks = {a: [(0.0, 0)] + [(t, int(values["qp_fallbacks"])) for t, values in series]
+                 for a, series in guidance_statuses(run_dir).items()}
+    return np.array(times), {a: np.array(p) for a, p in positions.items()}, fallbacks
+
+
+def fell_back_before(series, aircraft, t_s: float) -> bool:
+    """Did `aircraft`'s QP fall back within EXCUSE_S before t (at the diagnostics' 1 s resolution)?"""
+    before = [n for t, n in series[aircraft] if t <= t_s - EXCUSE_S]
+    after = [n for t, n in series[aircraft] if t >= t_s]
+    return (after[0] if after else series[aircraft][-1][1]) > (before[-1] if before else 0)
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
@@ -84,20 +94,27 @@ def recorded(run_dir):
 def test_no_pair_or_obstacle_within_its_minimum_distance_while_every_qp_is_feasible(tmp_path_factory, slots, permutation,
                                                                                   jitter, obstacle):
     scenario = resolve(case_scenario(slots, permutation, jitter, obstacle))
-    run_dir = run_inprocess(scenario, tmp_path_factory.mktemp("case") / "run")
-    positions, guidance = recorded(run_dir)
-    assert all(len(p) == scenario.final_step + 1 for p in positions.values())
-    assert set(guidance) == set(IDS)
-    fallbacks = sum(int(g["qp_fallbacks"]) for g in guidance.values())
+    times, positions, fallbacks = recorded(run_inprocess(scenario, tmp_path_factory.mktemp("case") / "run"))
+    assert all(len(p) == scenario.final_step + 1 for p in positions.values()) and len(times) == scenario.final_step + 1
 
     p = scenario.avoidance.params
     pair_minimum_m = p["eps_min"] * 2.0 * p["aircraft_radius_m"]
-    closest_pair_m = min(float(np.min(np.linalg.norm(positions[a] - positions[b], axis=1))) for a, b in itertools.combinations(IDS, 2))
-    clearances = [(float(np.min(np.linalg.norm(positions[a] - np.asarray(o.center_m), axis=1))),
-                   p["obstacle_eps_min"] * (p["aircraft_radius_m"] + o.radius_m)) for a in IDS for o in scenario.obstacles]
-    violated = closest_pair_m < pair_minimum_m or any(d < minimum for d, minimum in clearances)
-    note(f"closest pair {closest_pair_m:.2f} m (r_min {pair_minimum_m} m), obstacle clearances {clearances}, fallbacks {fallbacks}")
-    event("QP infeasible at some step (fallback)" if fallbacks else "every QP feasible")
-    if violated:
-        event("minimum distance violated (with fallbacks, reported)")
-    assert fallbacks > 0 or not violated, "a minimum distance was violated while every safety QP was feasible"
+    violations = []  # (what, aircraft involved, first time below its minimum)
+    for a, b in itertools.combinations(IDS, 2):
+        below = np.linalg.norm(positions[a] - positions[b], axis=1) < pair_minimum_m
+        if below.any():
+            violations.append((f"{a}-{b}", (a, b), float(times[np.argmax(below)])))
+    for o in scenario.obstacles:
+        minimum_m = p["obstacle_eps_min"] * (p["aircraft_radius_m"] + o.radius_m)
+        for a in IDS:
+            below = np.linalg.norm(positions[a] - np.asarray(o.center_m), axis=1) < minimum_m
+            if below.any():
+                violations.append((f"{a}-obstacle", (a,), float(times[np.argmax(below)])))
+    any_fallback = any(series[-1][1] for series in fallbacks.values())
+    note(f"violations {violations}; fallbacks {({a: s[-1][1] for a, s in fallbacks.items()})}")
+    event("QP infeasible at some step (fallback)" if any_fallback else "every QP feasible")
+    if violations:
+        event("minimum distance violated (after a reported fallback)")
+    for what, involved, t_s in violations:
+        assert any(fell_back_before(fallbacks, a, t_s) for a in involved), \
+            f"{what} came within its minimum distance at t = {t_s:.2f} s with no fallback of {involved} in the {EXCUSE_S} s before"

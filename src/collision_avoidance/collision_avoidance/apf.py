@@ -18,12 +18,12 @@ from __future__ import annotations
 import numpy as np
 
 from .potentials import SafetyMargins, Spheres, firas_gradient
-from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, finite_vector, positive_finite, shells_of
+from .safety_qp import PASS_THROUGH, FilterStatus, KinematicLimits, VelocityFilter, finite_vector, positive_finite, shells_of
 
 REPELLED = "repelled"
 
 
-class ApfFilter:
+class ApfFilter(VelocityFilter):
     """Gradient repulsion added to the reference velocity, saturated (see the module docstring).
 
     `status` counts steps and pass-throughs (its solve, fallback and barrier fields stay at
@@ -32,13 +32,10 @@ class ApfFilter:
 
     def __init__(self, own_radius_m: float, limits: KinematicLimits, margins: SafetyMargins, gain_m4ps: float,
                  initial_velocity_mps, obstacle_margins: SafetyMargins | None = None):
-        self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
-        self.limits = limits
+        super().__init__(own_radius_m, limits, initial_velocity_mps, FilterStatus())
         self.margins = margins
         self.obstacle_margins = margins if obstacle_margins is None else obstacle_margins
         self.gain_m4ps = positive_finite(gain_m4ps, "gain_m4ps", "a positive gain (m⁴/s)")
-        self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
-        self.status = FilterStatus()
 
     def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres,
                 neighbour_shares=None) -> np.ndarray:
@@ -53,12 +50,6 @@ class ApfFilter:
         repulsion_mps = -firas_gradient(position, centres_m, self.gain_m4ps, influence_m).sum(axis=0)
         self.status.steps += 1
         if not np.any(repulsion_mps):
-            self.status.pass_throughs += 1
             return self._record(v_d, PASS_THROUGH)
         lo, hi = self.limits.velocity_box(self.velocity_mps)
         return self._record(np.clip(v_d + repulsion_mps, lo, hi), REPELLED)
-
-    def _record(self, velocity_mps: np.ndarray, outcome: str) -> np.ndarray:
-        self.status.last = outcome
-        self.velocity_mps = velocity_mps
-        return velocity_mps.copy()

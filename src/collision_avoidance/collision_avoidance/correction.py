@@ -49,8 +49,8 @@ class PassThroughFilter:
 
 
 class ReferenceCorrection:
-    """`velocity_filter` has `correct(position_m, desired_velocity_mps, neighbours, obstacles)` and
-    a `status.last` outcome. step_s: dt (s). return_gain_per_s: k_r. rejoin_m: see the module."""
+    """`velocity_filter` has `correct(position_m, desired_velocity_mps, neighbours, obstacles,
+    neighbour_shares)` and a `status.last` outcome. step_s: dt (s). return_gain_per_s: k_r. rejoin_m: see the module."""
 
     def __init__(self, velocity_filter, step_s: float, return_gain_per_s: float, rejoin_m: float = 1e-3):
         self.filter = velocity_filter
@@ -58,7 +58,7 @@ class ReferenceCorrection:
         self.return_gain_per_s = positive_finite(return_gain_per_s, "return_gain_per_s", "a positive rate (1/s)")
         self.rejoin_m = positive_finite(rejoin_m, "rejoin_m", "a positive distance (m)")
         self._position_m: np.ndarray | None = None  # p_ref(t_k) while corrected, else None (on p_d)
-        self._velocity_mps: np.ndarray | None = None
+        self._velocity_mps: np.ndarray | None = None  # v_ref of the previous call (v_d there while on p_d)
 
     def correct(self, position_m, desired, neighbours: Spheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
         """`desired`: the desired trajectory's sample at t_k (position_m, velocity_mps, acceleration_mps2);
@@ -70,9 +70,9 @@ class ReferenceCorrection:
         v_ref = self.filter.correct(position_m, v_des, neighbours, obstacles, neighbour_shares)
         passed = self.filter.status.last == PASS_THROUGH
         if passed and (on_desired or np.linalg.norm(p_d - p_ref) < self.rejoin_m):
-            self._position_m = self._velocity_mps = None
+            self._position_m, self._velocity_mps = None, v_d
             return CorrectedReference(p_d, v_d, a_d, False)
-        v_prev = v_d if on_desired else self._velocity_mps
+        v_prev = v_d if self._velocity_mps is None else self._velocity_mps
         a_ref = (v_ref - v_prev) / self.step_s
         self._position_m, self._velocity_mps = p_ref + v_ref * self.step_s, v_ref
         return CorrectedReference(p_ref, v_ref, a_ref, True)

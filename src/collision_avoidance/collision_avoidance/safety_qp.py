@@ -43,18 +43,18 @@ Interpretations (the OCR lost operators and signs):
 - If v_d already satisfies every row it is the minimiser, returned without a solve.
 - Fallback, when OSQP reports anything but "solved" (infeasible rows, iteration limit,
   inaccurate): the relaxed QP, min ||v − v_d||² + ρσ² with the barrier rows relaxed by one
-  slack σ ≥ 0 within the box and above the minimum airspeed (`VelocityQP` with
-  `slack_weight`): the velocity the limits allow that comes closest to meeting the barrier rows. Only if OSQP fails
-  on that too: turn away at the flight speed, towards the part of the ascent direction of
-  Σ_k h_k across the direction of flight, as hard as the box allows (`_escape_velocity`).
-  Braking would be the answer for a vehicle that can stop; a fixed-wing cannot. Every fallback
-  is counted in `FilterStatus`, never raised.
-Counted in `FilterStatus`, never raised. The barrier condition is first
-  order: it does not foresee the acceleration bound, so a fast approach with a small a_max·dt
-  can leave no feasible velocity; this is where the fallback is met in practice.
+  slack σ ≥ 0, within the box and above the minimum airspeed (`VelocityQP` with
+  `slack_weight`): the velocity the limits allow that comes closest to meeting the barrier
+  rows. It is feasible whenever the box meets the minimum-airspeed row. Only if OSQP fails on
+  it too: turn away at the flight speed, towards the part of the ascent direction of Σ_k h_k
+  across the direction of flight, as hard as the box allows (`_escape_velocity`). Braking would
+  be the answer for a vehicle that can stop; a fixed-wing cannot. Every fallback is counted in
+  `FilterStatus`, never raised. The barrier condition is first order: it does not foresee the
+  acceleration bound, so a fast approach with a small a_max·dt can leave no feasible velocity;
+  this is where the fallback is met in practice.
 
-Algorithm 1 also integrates v_ref into p_ref and differentiates it into a_ref; that is the
-caller's (the guidance node's), this module returns v_ref.
+Algorithm 1 also integrates v_ref into p_ref and differentiates it into a_ref:
+`correction.ReferenceCorrection` does, around this filter; this module returns v_ref.
 """
 from __future__ import annotations
 
@@ -187,7 +187,9 @@ class FilterStatus:
     """What the filter did, for diagnostics. steps: calls. pass_throughs: calls with every
     potential zero. solves: OSQP solves. fallbacks: solves without a solution, where the fallback
     velocity was flown. last: the last call's outcome ("pass-through", "reference feasible",
-    "solved", "fallback: <OSQP status>"). barrier: the paper's h over all bodies at the last call."""
+    "solved", "fallback: relaxed (<OSQP status>)", "fallback: turn away (<statuses>)").
+    barrier: the paper's h over all bodies at the last call, with the pairs' δ (the paper has one
+    δ; the per-body rows use each body's own)."""
 
     steps: int = 0
     pass_throughs: int = 0
@@ -268,7 +270,25 @@ class VelocityQP:
         return result.x[:3], SOLVED
 
 
-class SafetyFilter:
+class VelocityFilter:
+    """What every reference-velocity filter of one aircraft holds: its radius r_i (m), the limits,
+    the previous output v_prev (m/s) and a `FilterStatus`; `_record` makes an output the next
+    v_prev and the status's last outcome."""
+
+    def __init__(self, own_radius_m: float, limits: KinematicLimits, initial_velocity_mps, status: FilterStatus):
+        self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
+        self.limits = limits
+        self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
+        self.status = status
+
+    def _record(self, velocity_mps: np.ndarray, outcome: str) -> np.ndarray:
+        self.status.last = outcome
+        self.status.pass_throughs += outcome == PASS_THROUGH
+        self.velocity_mps = velocity_mps
+        return velocity_mps.copy()
+
+
+class SafetyFilter(VelocityFilter):
     """The APF-CBF reference correction of one aircraft (see the module docstring).
 
     own_radius_m: r_i. max_rows: the most neighbours plus obstacles a call may bring (fixes the
@@ -278,12 +298,9 @@ class SafetyFilter:
 
     def __init__(self, own_radius_m: float, limits: KinematicLimits, settings: BarrierSettings, max_rows: int,
                  initial_velocity_mps):
-        self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
-        self.limits = limits
+        super().__init__(own_radius_m, limits, initial_velocity_mps, FilterStatus(barrier=1.0 - settings.delta))
         self.settings = settings
         self.max_rows = max_rows
-        self.velocity_mps = finite_vector(initial_velocity_mps, "initial_velocity_mps")
-        self.status = FilterStatus(barrier=1.0 - settings.delta)
         self._qp = VelocityQP(max_rows + 1)  # + the minimum-airspeed row
         self._relaxed = VelocityQP(max_rows + 1, slack_weight=RELAXATION_WEIGHT)
 
@@ -366,13 +383,6 @@ class SafetyFilter:
             if norm > 1e-9 * max(1.0, np.linalg.norm(direction)):
                 return self.velocity_mps + speed_mps / norm * across
         return self.velocity_mps.copy()
-
-    def _record(self, velocity_mps: np.ndarray, outcome: str) -> np.ndarray:
-        self.status.last = outcome
-        self.status.pass_throughs += outcome == PASS_THROUGH
-        self.velocity_mps = velocity_mps
-        return velocity_mps.copy()
-
 
 def shells_of(own_radius_m: float, neighbours: Spheres, obstacles: Spheres, pair_margins: SafetyMargins,
               obstacle_margins: SafetyMargins) -> tuple[np.ndarray, np.ndarray]:

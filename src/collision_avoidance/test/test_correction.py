@@ -35,6 +35,12 @@ def line_sample(t: float) -> Sample:
     return Sample(np.array([SPEED_MPS * t, 0.0, 0.0]), np.array([SPEED_MPS, 0.0, 0.0]), np.zeros(3))
 
 
+def speeding_up_sample(t: float) -> Sample:
+    """p_d = (20 t + t²/4, 0, 0): v_d changes every step, so a_ref's backward difference shows which v it starts from."""
+    return Sample(np.array([SPEED_MPS * t + 0.25 * t * t, 0.0, 0.0]), np.array([SPEED_MPS + 0.5 * t, 0.0, 0.0]),
+                  np.array([0.5, 0.0, 0.0]))
+
+
 def safety_filter(velocity=(SPEED_MPS, 0.0, 0.0)) -> SafetyFilter:
     return SafetyFilter(RADIUS_M, LIMITS, BarrierSettings(MARGINS, delta=0.1, decay_rate_per_s=2.0), max_rows=4,
                         initial_velocity_mps=velocity)
@@ -54,14 +60,14 @@ class Flight:
     outcomes: list  # the filter's status.last after each call
 
 
-def fly(make_filter, return_gain_per_s=0.5, steps=1500, rejoin_m=1e-3, obstacles=OBSTACLE) -> Flight:
+def fly(make_filter, return_gain_per_s=0.5, steps=1500, rejoin_m=1e-3, obstacles=OBSTACLE, sample=line_sample) -> Flight:
     """An aircraft that flies its corrected reference perfectly: p_i(t_{k+1}) = p_i(t_k) + v_ref dt."""
     velocity_filter = make_filter()
     correction = ReferenceCorrection(velocity_filter, DT_S, return_gain_per_s, rejoin_m)
     position = np.zeros(3)
     flight = Flight([], [], [])
     for k in range(steps):
-        desired = line_sample(k * DT_S)
+        desired = sample(k * DT_S)
         out = correction.correct(position, desired, Spheres.none(), obstacles)
         flight.desired.append(desired)
         flight.outputs.append(out)
@@ -123,15 +129,16 @@ def corrected_run(flight: Flight) -> range:
 
 @FILTERS
 def test_near_a_body_p_ref_integrates_v_ref_and_a_ref_differentiates_it(make_filter):
-    flight = fly(make_filter)
+    flight = fly(make_filter, steps=400, sample=speeding_up_sample)
     run = corrected_run(flight)
     outs, desired = flight.outputs, flight.desired
     first = run[0]
-    # The correction starts on p_d, from v_d: p_ref(t_0) = p_d(t_0), a_ref(t_0) = (v_ref − v_d)/dt.
+    # The correction starts on p_d, from the previous step's reference velocity, v_d(t_{k−1}):
+    # p_ref(t_k) = p_d(t_k), a_ref(t_k) = (v_ref(t_k) − v_d(t_{k−1}))/dt.
     assert flight.outcomes[first] != "pass-through" and flight.outcomes[first - 1] == "pass-through"
     np.testing.assert_array_equal(outs[first].position_m, desired[first].position_m)
     np.testing.assert_array_equal(outs[first].acceleration_mps2,
-                                  (outs[first].velocity_mps - desired[first].velocity_mps) / DT_S)
+                                  (outs[first].velocity_mps - desired[first - 1].velocity_mps) / DT_S)
     for k in run[1:]:
         np.testing.assert_array_equal(outs[k].position_m, outs[k - 1].position_m + outs[k - 1].velocity_mps * DT_S)
         np.testing.assert_array_equal(outs[k].acceleration_mps2, (outs[k].velocity_mps - outs[k - 1].velocity_mps) / DT_S)

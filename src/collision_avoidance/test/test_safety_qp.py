@@ -309,3 +309,17 @@ def test_relaxed_qp_takes_the_box_corner_that_comes_closest_to_an_unreachable_ro
     assert status == "solved"
     assert ((lo - 1e-6 <= relaxed) & (relaxed <= hi + 1e-6)).all()
     assert float(n @ relaxed) >= float(n @ corner) - 2.0 * np.sqrt(3.0) * reach / RELAXATION_WEIGHT * np.linalg.norm(n) - 1e-6
+
+
+def test_when_even_the_relaxed_qp_fails_the_aircraft_turns_away_within_the_box():
+    """The minimum airspeed stays a hard row of the relaxed QP: flying below it with 1 cm/s of
+    velocity change per step, neither QP has a solution, and the last resort turns the velocity
+    across the direction of flight, away from the body, as far as the box allows."""
+    limits = KinematicLimits(max_speed_mps=30.0, min_airspeed_mps=20.0, max_accel_mps2=0.5, step_s=DT_S)
+    safety = filter_with(limits, velocity=[10.0, 0.0, 0.0])
+    beside = Spheres([[5.0, 4.0, 0.0]], [RADIUS_M])  # ahead and to the left (+y), inside the band
+    v = safety.correct(np.zeros(3), [10.0, 0.0, 0.0], Spheres.none(), beside)
+    assert safety.status.fallbacks == 1 and safety.status.last.startswith("fallback: turn away")
+    reach = 0.5 * DT_S
+    assert np.all(np.abs(v - [10.0, 0.0, 0.0]) <= reach + 1e-12)
+    assert v[1] == pytest.approx(-reach)  # away from the body, across the direction of flight, at the box's limit

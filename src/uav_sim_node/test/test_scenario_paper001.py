@@ -1,6 +1,6 @@
 """The paper-001 scenario (ros_ws/config/paper001_formation.yaml) through the loader
 (uav_sim_node.scenario): what it resolves to, the --avoidance and --observer overrides, each
-aircraft's desired trajectory (agent.slot_reference) against the file's stage offsets in closed
+aircraft's desired trajectory (Scenario.desired_trajectory) against the file's stage offsets in closed
 form, and the invalid variants of its new sections, each a ScenarioError naming its key."""
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import yaml
 
-from uav_sim_node.agent import slot_reference
 from uav_sim_node.frames import course_to_yaw
 from uav_sim_node.scenario import FormationChange, ScenarioError, load, resolve
 
@@ -99,10 +98,7 @@ def test_paper_file_formation_obstacle_and_sections():
 def test_avoidance_override(method):
     sc = load(PAPER, avoidance=method)
     assert sc.avoidance.method == method
-    if method == "none":
-        assert sc.avoidance.params == {}
-    else:
-        assert sc.avoidance.params == load(PAPER).avoidance.params  # the same numbers, another method
+    assert sc.avoidance.params == load(PAPER).avoidance.params  # the same numbers (none keeps them for r̲), another method
     assert sc.guidance == load(PAPER).guidance  # nothing else changes
 
 
@@ -140,9 +136,9 @@ def file_offset(aircraft: str, t: float) -> np.ndarray:
 
 
 @pytest.mark.parametrize("aircraft", IDS)
-def test_slot_reference_is_the_files_stage_offsets_in_closed_form(aircraft):
+def test_desired_trajectory_is_the_files_stage_offsets_in_closed_form(aircraft):
     sc = load(PAPER)
-    ref = slot_reference(sc, sc.spec(aircraft))
+    ref = sc.desired_trajectory(aircraft)
     stages = [np.array(o, float) for o in PAPER_RAW["formation"]["offsets_m"][aircraft]]
     centre = lambda t: np.array([200.0 * t, 0.0, 0.0])  # noqa: E731 — start (0, 0, 0), 200 m/s east
     tau = TAU_S
@@ -172,7 +168,7 @@ def test_slots_form_the_papers_squares():
     """After the transitions: the 100 m square of stage 2 just before 40 s (to within 100 e^{−30/τ} m), the
     20 m square long after 40 s (to within 40 e^{−60/τ} m)."""
     sc = load(PAPER)
-    refs = {a: slot_reference(sc, sc.spec(a)) for a in IDS}
+    refs = {a: sc.desired_trajectory(a) for a in IDS}
     late = np.array([refs[a].sample(100.0).position_m[1:] for a in IDS])
     np.testing.assert_allclose(late, [[10, -10], [10, 10], [-10, 10], [-10, -10]], rtol=0,
                                atol=(40 + 100 * math.exp(-30 / TAU_S)) * math.exp(-60 / TAU_S) + 1e-9)
@@ -216,6 +212,13 @@ INVALID = [
     ("eps_min > eps_max", _set(["collision_avoidance", "eps_min"], 6.0), "collision_avoidance.eps_max", []),
     ("obstacle eps_min ≥ eps_max", _set(["collision_avoidance", "obstacle_eps_max"], 3.0), "collision_avoidance.obstacle_eps_max", []),
     ("eps_min not above 1", _set(["collision_avoidance", "eps_min"], 1.0), "collision_avoidance.eps_min", []),
+    ("minimum airspeed above the formation's speed", _set(["collision_avoidance", "min_airspeed_mps"], 210.0),
+     "collision_avoidance.min_airspeed_mps", []),
+    ("unknown avoidance key with method none", lambda raw: raw["collision_avoidance"].update(method="none", bogus_key=1),
+     "collision_avoidance.bogus_key", []),
+    ("observer grid missing the initial velocity", _set(["guidance", "observer", "grid_lower_mps"], [205.0, -60.0, -60.0]),
+     "guidance.observer.grid_lower_mps", ["uav1"]),
+    ("formation offsets under a bad id", _set(["formation", "offsets_m", "plane7"], [[0.0, 0.0, 0.0]] * 3), "formation.offsets_m.plane7", []),
     ("obstacle eps_min not above 1", _set(["collision_avoidance", "obstacle_eps_min"], 0.5), "collision_avoidance.obstacle_eps_min", []),
     ("obstacle radius 0", _set(["obstacles", 0, "radius_m"], 0.0), "obstacles[0].radius_m", []),
     ("negative obstacle radius", _set(["obstacles", 0, "radius_m"], -15.0), "obstacles[0].radius_m", []),
@@ -280,11 +283,32 @@ def test_apf_cbf_avoidance_needs_the_sliding_mode_guidance():
     """The default scenario (reference_tracking guidance) with the paper's collision_avoidance section."""
     def add_avoidance(raw):
         raw["collision_avoidance"] = copy.deepcopy(PAPER_RAW["collision_avoidance"])
+        raw["collision_avoidance"]["min_airspeed_mps"] = 30.0  # below the default formation's 40 m/s
     with pytest.raises(ScenarioError) as err:
         resolve_raw(modified(add_avoidance, base=DEFAULT_RAW))
     assert err.value.key == "collision_avoidance.method"
     assert "reference_tracking" in err.value.expected
-    # the plain APF as well; with method none (or --avoidance none) the same file is fine
-    with pytest.raises(ScenarioError, match="collision_avoidance.method"):
+    # the plain APF as well, the error naming the override; with --avoidance none the same file is fine
+    with pytest.raises(ScenarioError) as err:
         resolve_raw(modified(add_avoidance, base=DEFAULT_RAW), avoidance="apf")
+    assert err.value.key == "--avoidance"
     assert resolve_raw(modified(add_avoidance, base=DEFAULT_RAW), avoidance="none").avoidance.method == "none"
+
+
+def test_observer_none_in_the_file_takes_the_none_override_and_refuses_another():
+    """A recording of a scenario without observer carries `observer: none` in its facts and is
+    resolved again with that override (stats, compare): it must resolve; an observer the file
+    does not configure cannot be asked for."""
+    def no_observer(raw):
+        raw["guidance"]["observer"] = {"type": "none"}
+    assert resolve_raw(modified(no_observer), observer="none").guidance["observer"] == {"type": "none"}
+    with pytest.raises(ScenarioError) as err:
+        resolve_raw(modified(no_observer), observer="fwnn")
+    assert err.value.key == "--observer"
+
+
+def test_observer_override_on_guidance_without_observer():
+    assert resolve_raw(DEFAULT_RAW, observer="none").observer_type == "none"
+    with pytest.raises(ScenarioError) as err:
+        resolve_raw(DEFAULT_RAW, observer="fwnn")
+    assert err.value.key == "--observer" and "reference_tracking" in err.value.expected

@@ -18,14 +18,14 @@ from event_comm import (BroadcastGate, BroadcastReport, DynamicTrigger, Neighbou
                         TriggerFunction, estimator_named)
 from collision_avoidance import (ApfFilter, BarrierSettings, KinematicLimits, PassThroughFilter, ReferenceCorrection,
                                  SafetyFilter, SafetyMargins, Spheres)
-from formation_guidance import (FiniteTimeDisturbanceObserver, FormationChangeReference, NeuralNetworkObserver, ObserverGains,
-                                OrbitReference, Reference, ReferenceTracker, SlidingModeGains, SlidingModeTracker, TrackingGains)
+from formation_guidance import (FiniteTimeDisturbanceObserver, NeuralNetworkObserver, ObserverGains, Reference, ReferenceTracker,
+                                SlidingModeGains, SlidingModeTracker, TrackingGains)
 
 from .frames import course_to_yaw
 from .guidance import FormationGuidance
 from .plants import KinematicLimits as PlantKinematicLimits
 from .plants import KinematicPlant, Kinematics, PointMassLimits, PointMassPlant
-from .scenario import AircraftSpec, Disturbance, Orbit, Scenario
+from .scenario import AircraftSpec, Disturbance, Scenario
 
 
 class AircraftAgent:
@@ -85,14 +85,6 @@ def build_plant(spec: AircraftSpec, scenario: Scenario):
     return KinematicPlant(p["tau_course_s"], p["tau_airspeed_s"], p["tau_altitude_s"], p["tau_climb_s"], limits, wind=disturbance)
 
 
-def slot_reference(scenario: Scenario, spec: AircraftSpec) -> Reference:
-    """The aircraft's desired trajectory p_d: its orbit slot, or its slot of the formation change."""
-    f = scenario.formation
-    if isinstance(f, Orbit):
-        return OrbitReference(f.center_m, f.radius_m, f.airspeed_mps, spec.phase_rad, f.direction)
-    return FormationChangeReference(f.start_m, f.velocity_mps, f.stage_times_s, f.offsets_m[spec.id], f.time_constant_s)
-
-
 def build_trigger(policy: str, p: dict, receivers_estimate):
     """The policy of the scenario; an event trigger watches the receivers' estimate of this aircraft."""
     if policy == "periodic":
@@ -112,21 +104,21 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     build_guidance = build_formation_guidance if scenario.guidance["type"] == "sliding_mode" else build_reference_tracker
     guidance = build_guidance(scenario, spec, plant, state)
     comm = scenario.communication
-    own_estimate = estimator_named(comm.estimator, slot_reference(scenario, spec))
+    own_estimate = estimator_named(comm.estimator, scenario.desired_trajectory(spec.id))
     gate = BroadcastGate(aircraft_id, build_trigger(comm.policy, comm.trigger, own_estimate))
     neighbours = NeighbourTable([s for s, _ in in_edges],
-                                {s: estimator_named(comm.estimator, slot_reference(scenario, scenario.spec(s))) for s, _ in in_edges})
+                                {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s, _ in in_edges})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
 
 
 def _neighbour_references(scenario: Scenario, aircraft_id: str) -> dict[str, Reference]:
-    return {s: slot_reference(scenario, scenario.spec(s)) for s, _ in scenario.communication.in_edges[aircraft_id]}
+    return {s: scenario.desired_trajectory(s) for s, _ in scenario.communication.in_edges[aircraft_id]}
 
 
 def build_reference_tracker(scenario: Scenario, spec: AircraftSpec, plant, _state) -> ReferenceTracker:
     g = scenario.guidance
     gains = TrackingGains(g["position_gain_per_s"], g["velocity_gain_per_s"], g["consensus_gain_per_s"], g["max_correction_mps"])
-    return ReferenceTracker(plant, slot_reference(scenario, spec), _neighbour_references(scenario, spec.id),
+    return ReferenceTracker(plant, scenario.desired_trajectory(spec.id), _neighbour_references(scenario, spec.id),
                             dict(scenario.communication.in_edges[spec.id]), gains)
 
 
@@ -137,22 +129,27 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
     hears_me = set(scenario.out_neighbours(spec.id))
     shares = {s: 0.5 if s in hears_me else 1.0 for s, _ in in_edges}  # a deaf neighbour does not avoid: take it all
     kin = plant.kinematics(state)
-    radius_m, correction = build_correction(scenario, kin.velocity_mps, len(in_edges))
+    radius_m, correction = build_correction(scenario, kin.velocity_mps, neighbour_count=len(in_edges))
     tracker = SlidingModeTracker(SlidingModeGains(g["surface_per_s"], g["position_per_s2"], g["reaching_per_s"]),
                                  comm.pinning[spec.id])
     obstacles = Spheres(np.array([o.center_m for o in scenario.obstacles]).reshape(-1, 3),
                         np.array([o.radius_m for o in scenario.obstacles]))
-    return FormationGuidance(plant, slot_reference(scenario, spec), _neighbour_references(scenario, spec.id), dict(in_edges),
+    return FormationGuidance(plant, scenario.desired_trajectory(spec.id), _neighbour_references(scenario, spec.id), dict(in_edges),
                              shares, radius_m, tracker, correction, obstacles,
                              build_observer(g["observer"], kin.position_m, kin.velocity_mps), scenario.step_s)
 
 
-def build_correction(scenario: Scenario, initial_velocity_mps, neighbours: int):
-    """(aircraft radius r_i in m, Algorithm 1 around the scenario's filter). Without avoidance
-    the radius is only a valid size for the neighbour spheres, which no filter then reads."""
+UNFILTERED_RADIUS_M = 1.0
+UNFILTERED_RETURN_PER_S = 1.0
+"""Without avoidance: a valid size for the neighbour spheres, which no filter then reads, and a
+return rate that never acts (the reference never leaves p_d)."""
+
+
+def build_correction(scenario: Scenario, initial_velocity_mps, neighbour_count: int):
+    """(aircraft radius r_i in m, Algorithm 1 around the scenario's filter)."""
     a = scenario.avoidance
     if a.method == "none":
-        return 1.0, ReferenceCorrection(PassThroughFilter(), scenario.step_s, 1.0)
+        return UNFILTERED_RADIUS_M, ReferenceCorrection(PassThroughFilter(), scenario.step_s, UNFILTERED_RETURN_PER_S)
     p = a.params
     limits = KinematicLimits(p["max_speed_mps"], p["min_airspeed_mps"], p["max_accel_mps2"], scenario.step_s)
     margins = SafetyMargins(p["eps_min"], p["eps_max"])
@@ -160,7 +157,7 @@ def build_correction(scenario: Scenario, initial_velocity_mps, neighbours: int):
     if a.method == "apf_cbf":
         settings = BarrierSettings(margins, p["delta"], p["decay_rate_per_s"], obstacle_margins=obstacle_margins,
                                    obstacle_delta=p["obstacle_delta"])
-        velocity_filter = SafetyFilter(p["aircraft_radius_m"], limits, settings, neighbours + len(scenario.obstacles),
+        velocity_filter = SafetyFilter(p["aircraft_radius_m"], limits, settings, neighbour_count + len(scenario.obstacles),
                                        initial_velocity_mps)
     else:
         velocity_filter = ApfFilter(p["aircraft_radius_m"], limits, margins, p["apf_gain_m4ps"], initial_velocity_mps,

@@ -19,7 +19,7 @@ from .stats import finite_or_none, run_stats
 
 __all__ = ["compare", "verdict", "format_table", "format_verdict", "to_json", "plot_triggers", "plot_paper001"]
 
-AVOIDANCE_KEYS = ("obstacle_clearance_m", "obstacle_min_safe_m", "avoidance_deviation_max_m", "avoidance_deviation_rms_m",
+AVOIDANCE_METRICS = ("obstacle_clearance_m", "obstacle_min_safe_m", "avoidance_deviation_max_m", "avoidance_deviation_rms_m",
                   "max_curvature_per_m", "avoidance_max_curvature_per_m", "jerk_integral_m2ps5", "avoidance_jerk_integral_m2ps5",
                   "qp_solves", "qp_fallbacks")
 
@@ -39,7 +39,7 @@ def compare(runs: list) -> dict:
                 "tracking_rms_m": a.get("tracking_rms_m"), "min_separation_m": s["min_separation_m"],
                 "collisions": s["collisions"], "delivery_ratio": s["delivery_ratio"],
                 "avoidance": s.get("avoidance"), "observer": s.get("observer"), "obstacle_violations": s.get("obstacle_violations"),
-                **{k: a.get(k) for k in AVOIDANCE_KEYS},
+                **{k: a.get(k) for k in AVOIDANCE_METRICS},
             })
     return {"baseline": baseline["run"], "rows": rows, "runs": stats, "verdict": verdict(stats)}
 

@@ -7,8 +7,9 @@ one loop in the in-process runner's order,
     for k = 0..K:  for each aircraft in roster order: advance(k); [errors at t_k]; decide(k) if k < K
                    then the broadcasts of step k reach the out-neighbours' tables
 
-(the in-process runner round-trips the broadcasts through CDR bytes; here they are handed over as
-they are, which changes nothing but the serialisation). The errors need the truth, which only the
+(the in-process runner round-trips the broadcasts through CDR bytes, whose stamps are whole
+nanoseconds; here they are handed over as they are, so positions differ from the in-process
+runner's by round-off, about 1e-13 m after 10 s). The errors need the truth, which only the
 simulation has: the true position and velocity of the plant and its disturbance w = d(t) (the
 point-mass plant's unknown acceleration is exactly the scenario's disturbance: eq. 3 with E known).
 

@@ -165,8 +165,8 @@ class PointMassPlant:
     def command_for(self, state, velocity_des, accel_des):
         """Invert eq. (3): u = m B⁻¹ (a_des + E), then respect thrust, load-factor and bank limits.
 
-        The disturbance is unknown to the controller here (the observer of paper 001 §3.1
-        estimates it in a later stage), so it is not compensated.
+        The disturbance is not compensated here: a guidance that estimates it (paper 001's
+        observer, §3.1) subtracts its estimate from a_des itself (eq. 40).
         """
         airspeed, gamma, yaw = state[0], state[1], state[2]
         m, g = self.mass_kg, GRAVITY_MPS2

@@ -22,7 +22,9 @@ from typing import Any
 
 import yaml
 
-from formation_guidance import unreached_from_pinned
+from formation_guidance import FormationChangeReference, OrbitReference, Reference, unreached_from_pinned
+
+from .frames import velocity_from_course
 
 AIRCRAFT_ID = re.compile(r"^uav([1-9][0-9]*)$")
 MODEL_KINDS = ("point_mass", "kinematic")
@@ -224,6 +226,18 @@ class Scenario:
                 return a
         raise ScenarioError("aircraft id", aircraft_id, f"one of the roster {', '.join(self.ids)}")
 
+    def desired_trajectory(self, aircraft_id: str) -> Reference:
+        """p_d of the aircraft: its orbit slot, or its slot of the formation change."""
+        spec, f = self.spec(aircraft_id), self.formation
+        if isinstance(f, Orbit):
+            return OrbitReference(f.center_m, f.radius_m, f.airspeed_mps, spec.phase_rad, f.direction)
+        return FormationChangeReference(f.start_m, f.velocity_mps, f.stage_times_s, f.offsets_m[aircraft_id], f.time_constant_s)
+
+    @property
+    def observer_type(self) -> str:
+        """fwnn, neural or none (none also for guidance without an observer)."""
+        return self.guidance.get("observer", {}).get("type", "none")
+
     def out_neighbours(self, aircraft_id: str) -> tuple[str, ...]:
         return tuple(r for r in self.ids if any(s == aircraft_id for s, _ in self.communication.in_edges[r]))
 
@@ -286,6 +300,8 @@ def _formation_change(body) -> FormationChange:
     offsets = {}
     for aircraft_id, stages in table.items():
         key = f"{path}.offsets_m.{aircraft_id}"
+        if not AIRCRAFT_ID.match(str(aircraft_id)):
+            raise ScenarioError(key, stages, "offsets under an aircraft id uavK")
         if not isinstance(stages, list) or len(stages) != len(times):
             raise ScenarioError(key, stages, f"one offset [x, y, z] per stage ({len(times)})")
         offsets[aircraft_id] = tuple(_vector3({"offset": o}, "offset", f"{key}[{i}]") for i, o in enumerate(stages))
@@ -374,8 +390,8 @@ def _slot_phase(orbit: Orbit, index: int, count: int) -> float:
 
 TRACKING_KEYS = ("position_gain_per_s", "velocity_gain_per_s", "consensus_gain_per_s", "max_correction_mps")
 SLIDING_MODE_KEYS = ("surface_per_s", "position_per_s2", "reaching_per_s")
-OBSERVER_KEYS = ("position_gain_mps", "velocity_gain_mps2", "exponent", "adaptation_gain_mps3", "leakage_per_s",
-                 "rules_per_input", "grid_lower_mps", "grid_upper_mps")
+OBSERVER_GAINS = ("position_gain_mps", "velocity_gain_mps2", "exponent", "adaptation_gain_mps3", "leakage_per_s")
+OBSERVER_GRID = ("rules_per_input", "grid_lower_mps", "grid_upper_mps")
 AVOIDANCE_KEYS = ("aircraft_radius_m", "eps_min", "eps_max", "obstacle_eps_min", "obstacle_eps_max", "delta", "obstacle_delta", "decay_rate_per_s", "max_speed_mps",
                   "min_airspeed_mps", "max_accel_mps2", "return_gain_per_s", "apf_gain_m4ps")
 
@@ -385,6 +401,8 @@ def _guidance(raw, observer_override: str | None) -> dict:
     kind = _choice(body, "type", "guidance", GUIDANCE_TYPES)
     if kind == "reference_tracking":
         _no_unknown_keys(body, {"type", *TRACKING_KEYS}, "guidance")
+        if observer_override not in (None, "none"):
+            raise ScenarioError("--observer", observer_override, "none: guidance.type reference_tracking has no observer")
         return {"type": kind, **{k: _number(body, k, "guidance", minimum=0.0) for k in TRACKING_KEYS}}
     _no_unknown_keys(body, {"type", "observer", *SLIDING_MODE_KEYS}, "guidance")
     gains = {k: _positive_vector3(body, k, "guidance") for k in SLIDING_MODE_KEYS}
@@ -400,16 +418,26 @@ def _positive_vector3(body, key, path) -> tuple[float, float, float]:
 
 
 def _observer(body, override: str | None) -> dict:
-    """Paper 001 §3.1: eq. 19-20 gains with Theorem 2's constraints, and the network's rule grid over v̂."""
+    """Paper 001 §3.1: eq. 19-20 gains with Theorem 2's constraints, and the network's rule grid
+    over v̂. The file's section is validated whatever `--observer` asks; an observer the file
+    does not configure (type none) cannot be asked for."""
     path = "guidance.observer"
     kind = _choice(body, "type", path, OBSERVER_TYPES)
+    if kind == "none":
+        _no_unknown_keys(body, {"type"}, path)
+        gains = {}
+    else:
+        gains = _observer_gains(body, path)
     if override is not None:
         kind = _choice({"--observer": override}, "--observer", "", OBSERVER_TYPES)
-    if kind == "none" and override is None:
-        _no_unknown_keys(body, {"type"}, path)
-        return {"type": "none"}
-    _no_unknown_keys(body, {"type", *OBSERVER_KEYS}, path)
-    out = {"type": kind, **{k: _number(body, k, path, positive=True) for k in OBSERVER_KEYS[:5]},
+        if kind != "none" and not gains:
+            raise ScenarioError("--observer", override, f"none: {path} configures no observer (type none)")
+    return {"type": kind, **gains} if kind != "none" else {"type": "none"}
+
+
+def _observer_gains(body, path) -> dict:
+    _no_unknown_keys(body, {"type", *OBSERVER_GAINS, *OBSERVER_GRID}, path)
+    out = {**{k: _number(body, k, path, positive=True) for k in OBSERVER_GAINS},
            "rules_per_input": _number(body, "rules_per_input", path, integer=True, minimum=2),
            "grid_lower_mps": _vector3(body, "grid_lower_mps", path), "grid_upper_mps": _vector3(body, "grid_upper_mps", path)}
     if not 0.5 < out["exponent"] < 1.0:
@@ -417,6 +445,20 @@ def _observer(body, override: str | None) -> dict:
     if not all(u > lo for lo, u in zip(out["grid_lower_mps"], out["grid_upper_mps"])):
         raise ScenarioError(f"{path}.grid_upper_mps", list(out["grid_upper_mps"]), "a bound above grid_lower_mps on every axis")
     return out
+
+
+def _check_observer_grid(roster, observer: dict) -> None:
+    """The learning rate is set from the basis at the initial velocity (agent.build_observer): the
+    rule grid must cover it, or the basis vanishes there."""
+    if observer["type"] == "none":
+        return
+    lower, upper = observer["grid_lower_mps"], observer["grid_upper_mps"]
+    for spec in roster:
+        velocity = velocity_from_course(spec.initial.airspeed_mps * math.cos(spec.initial.flight_path_rad), spec.initial.course_rad,
+                                        spec.initial.airspeed_mps * math.sin(spec.initial.flight_path_rad))
+        if not all(lo <= v <= hi for lo, v, hi in zip(lower, velocity, upper)):
+            raise ScenarioError("guidance.observer.grid_lower_mps", [list(lower), list(upper)],
+                                f"a rule grid that covers {spec.id}'s initial velocity {[round(float(v), 2) for v in velocity]} m/s")
 
 
 def _obstacles(raw) -> tuple[Obstacle, ...]:
@@ -432,17 +474,24 @@ def _obstacles(raw) -> tuple[Obstacle, ...]:
     return tuple(out)
 
 
-def _avoidance(raw, guidance: dict, override: str | None) -> Avoidance:
-    """`collision_avoidance:` (absent: method none); `override` is `--avoidance`."""
+def _avoidance(raw, guidance: dict, formation, override: str | None) -> Avoidance:
+    """`collision_avoidance:` (absent: method none, no parameters); `override` is `--avoidance`.
+    The section is validated whatever the method, and its parameters are kept with method none
+    too (the statistics measure clearance against r̲ with them)."""
     path = "collision_avoidance"
-    body = _section(_get(raw, path, "", {"method": "none"}), path)
-    method = _choice(body, "method", path, AVOIDANCE_METHODS)
-    if override is not None:
-        method = _choice({"--avoidance": override}, "--avoidance", "", AVOIDANCE_METHODS)
-    if method == "none":
+    if path not in raw and override in (None, "none"):
         return Avoidance("none", {})
-    if guidance["type"] != "sliding_mode":
-        raise ScenarioError(f"{path}.method", method, "none with guidance.type reference_tracking (the correction feeds the sliding-mode guidance)")
+    body = _section(_get(raw, path, ""), path)
+    method = _choice(body, "method", path, AVOIDANCE_METHODS)
+    key = path + ".method"
+    if override is not None:
+        method, key = _choice({"--avoidance": override}, "--avoidance", "", AVOIDANCE_METHODS), "--avoidance"
+    if method != "none" and guidance["type"] != "sliding_mode":
+        raise ScenarioError(key, method, "none with guidance.type reference_tracking (the correction feeds the sliding-mode guidance)")
+    return Avoidance(method, _avoidance_parameters(body, path, formation))
+
+
+def _avoidance_parameters(body, path, formation) -> dict:
     _no_unknown_keys(body, {"method", *AVOIDANCE_KEYS}, path)
     p = {k: _number(body, k, path, positive=True) for k in AVOIDANCE_KEYS if k != "min_airspeed_mps"}
     p["min_airspeed_mps"] = _number(body, "min_airspeed_mps", path, minimum=0.0)
@@ -455,9 +504,13 @@ def _avoidance(raw, guidance: dict, override: str | None) -> Avoidance:
     for key in ("delta", "obstacle_delta"):
         if not p[key] < 1.0:
             raise ScenarioError(f"{path}.{key}", p[key], "0 < δ < 1")
-    if not p["min_airspeed_mps"] < p["max_speed_mps"]:
-        raise ScenarioError(f"{path}.min_airspeed_mps", p["min_airspeed_mps"], f"a speed below max_speed_mps = {p['max_speed_mps']}")
-    return Avoidance(method, p)
+    speed = formation.airspeed_mps if isinstance(formation, Orbit) else math.hypot(*formation.velocity_mps)
+    if not p["min_airspeed_mps"] <= speed:
+        raise ScenarioError(f"{path}.min_airspeed_mps", p["min_airspeed_mps"],
+                            f"a speed the formation flies at, ≤ {speed:g} m/s (the corrected reference may not fly slower)")
+    if not p["max_speed_mps"] > p["min_airspeed_mps"]:
+        raise ScenarioError(f"{path}.max_speed_mps", p["max_speed_mps"], f"a speed above min_airspeed_mps = {p['min_airspeed_mps']}")
+    return p
 
 
 def _communication(raw, ids, step_s, policy_override: str | None) -> Communication:
@@ -589,9 +642,10 @@ def resolve(text: str, aircraft: int | None = None, duration_s: float | None = N
     guidance = _guidance(raw, observer)
     if guidance["type"] == "sliding_mode":
         _check_sliding_mode(roster, communication)
+        _check_observer_grid(roster, guidance["observer"])
     return Scenario(name, text, duration, step_s, _number(raw, "seed", "", integer=True, default=0),
                     _number(raw, "safety_distance_m", "", positive=True), formation, roster, guidance,
-                    communication, _disturbance(raw), _obstacles(raw), _avoidance(raw, guidance, avoidance))
+                    communication, _disturbance(raw), _obstacles(raw), _avoidance(raw, guidance, formation, avoidance))
 
 
 def _check_sliding_mode(roster, communication: Communication) -> None:

@@ -46,7 +46,6 @@ import numpy as np
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from .agent import slot_reference
 from .frames import rotation_from_quaternion
 from .recording import RecordingError, mcap_path_of, read_attachment, read_metadata
 from .scenario import Orbit, resolve
@@ -127,7 +126,7 @@ def tracking_errors(scenario, tracks: dict[str, AircraftTrack]) -> dict[str, dic
         track = tracks.get(spec.id)
         if not track or not track.stamps_s:
             continue
-        reference = slot_reference(scenario, spec)
+        reference = scenario.desired_trajectory(spec.id)
         errors = np.array([np.linalg.norm(np.asarray(p) - reference.sample(t).position_m) for t, p in zip(track.stamps_s, track.positions_m)])
         out[spec.id] = {"tracking_rms_m": float(np.sqrt(np.mean(errors**2))), "tracking_final_m": float(errors[-1])}
     return out
@@ -217,7 +216,7 @@ def flown_paths(scenario, tracks: dict[str, AircraftTrack]) -> dict[str, FlownPa
         positions = np.asarray(track.positions_m, float).reshape(-1, 3)[order]
         velocities = (np.asarray(track.velocities_mps, float).reshape(-1, 3)[order] if len(track.velocities_mps) == len(track.stamps_s)
                       else path_acceleration(t, positions))  # a track without velocities: dp/dt
-        reference = slot_reference(scenario, spec)
+        reference = scenario.desired_trajectory(spec.id)
         desired = np.array([reference.sample(tk).position_m for tk in t]).reshape(-1, 3)
         out[spec.id] = FlownPath(t, positions, velocities, desired)
     return out
@@ -377,7 +376,7 @@ def run_stats(run, with_events: bool = False, with_series: bool = False) -> dict
         **separation(tracks, scenario.safety_distance_m),
         "formation": "orbit" if isinstance(scenario.formation, Orbit) else "formation_change",
         "avoidance": scenario.avoidance.method,
-        "observer": scenario.guidance.get("observer", {}).get("type", "none"),
+        "observer": scenario.observer_type,
         "obstacles": [{"center_m": [float(v) for v in c], "radius_m": r, "min_safe_m": lo, "potential_from_m": hi} for c, r, lo, hi in margins],
         "pair_potential_from_m": pair_upper,
         "obstacle_violations": obstacle_violations,

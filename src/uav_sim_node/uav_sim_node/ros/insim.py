@@ -26,9 +26,8 @@ def run_topics(scenario: Scenario) -> dict[str, str]:
 
 
 def run_facts(scenario: Scenario, mode: str, **extra) -> dict[str, str]:
-    observer = scenario.guidance.get("observer", {}).get("type", "none")
     return {"scenario": scenario.name, "mode": mode, "trigger": scenario.communication.policy, "avoidance": scenario.avoidance.method,
-            "observer": observer, "aircraft": ",".join(scenario.ids), "step_s": repr(scenario.step_s),
+            "observer": scenario.observer_type, "aircraft": ",".join(scenario.ids), "step_s": repr(scenario.step_s),
             "duration_s": repr(scenario.duration_s), "final_step": scenario.final_step, "safety_distance_m": repr(scenario.safety_distance_m),
             **extra}
 

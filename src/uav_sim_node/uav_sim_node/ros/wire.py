@@ -22,7 +22,6 @@ from visualization_msgs.msg import Marker, MarkerArray
 from event_comm import BroadcastReport
 
 from ..frames import quaternion_from_euler, rotation_from_quaternion
-from ..agent import slot_reference
 from ..plants import Kinematics
 
 WORLD_FRAME = "world"
@@ -153,7 +152,7 @@ def formation_markers(scenario) -> MarkerArray:
     markers = []
     times = np.linspace(0.0, scenario.duration_s, MARKER_SAMPLES + 1)
     for spec in scenario.aircraft:
-        reference = slot_reference(scenario, spec)
+        reference = scenario.desired_trajectory(spec.id)
         path = _marker("desired", spec.index, Marker.LINE_STRIP, 2.0, (0.0, 1.0, 0.0, 1.0))
         path.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in (reference.sample(t).position_m for t in times)]
         start = reference.sample(0.0).position_m
