@@ -94,6 +94,21 @@ def run_swarm(processes: Processes, env: dict, out: Path, *args, timeout: float 
     return subprocess.CompletedProcess(proc.args, proc.returncode, stdout, stderr)
 
 
+def recorded_swarm_run(out: Path, *args, timeout: float = 300) -> tuple[Path, subprocess.CompletedProcess]:
+    """One successful swarm.sh run into `out`, on a domain of its own with localhost discovery,
+    every process it started killed afterwards: (its run directory, the launcher's result)."""
+    domain = claim(os.getpid())
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable)
+    procs = Processes()
+    try:
+        result = run_swarm(procs, env, out, *args, timeout=timeout)
+    finally:
+        procs.cleanup()
+        release(domain)
+    assert result.returncode == 0, result.stderr + result.stdout
+    return only_run_dir(out), result
+
+
 def only_run_dir(out: Path) -> Path:
     runs = [p for p in out.iterdir() if p.is_dir()]
     assert len(runs) == 1, runs

@@ -8,16 +8,13 @@ readers must read every message back.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from conftest import BIN, DEFAULT_SCENARIO, Processes, by_topic, only_run_dir, run_swarm
-from uav_sim_node.domain import claim, release
+from conftest import BIN, DEFAULT_SCENARIO, by_topic, recorded_swarm_run
 from uav_sim_node.recording import mcap_path_of, read_attachment, read_metadata
 from uav_sim_node.scenario import load
 
@@ -27,18 +24,8 @@ DURATION_S = 10.0
 
 @pytest.fixture(scope="module")
 def lockstep_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("lockstep")
-    domain = claim(os.getpid())
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable)
-    procs = Processes()
-    try:
-        result = run_swarm(procs, env, out, "--scenario", DEFAULT_SCENARIO, "--aircraft", "4", "--mode", "lockstep",
-                           "--duration", str(DURATION_S))
-    finally:
-        procs.cleanup()
-        release(domain)
-    assert result.returncode == 0, result.stderr + result.stdout
-    return only_run_dir(out), result
+    return recorded_swarm_run(tmp_path_factory.mktemp("lockstep"), "--scenario", DEFAULT_SCENARIO, "--aircraft", "4",
+                              "--mode", "lockstep", "--duration", str(DURATION_S))
 
 
 @pytest.fixture(scope="module")

@@ -14,15 +14,12 @@ What the issue asks of the scenario, checked on the recordings themselves:
 from __future__ import annotations
 
 import itertools
-import os
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from conftest import BIN, PAPER001_SCENARIO, Processes, by_topic, guidance_statuses, only_run_dir, run_swarm
-from uav_sim_node.domain import claim, release
+from conftest import BIN, PAPER001_SCENARIO, by_topic, guidance_statuses, recorded_swarm_run
 from uav_sim_node.scenario import load
 
 pytestmark = pytest.mark.dds
@@ -38,17 +35,9 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def lockstep_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper001_lockstep")
-    domain = claim(os.getpid())
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable)
-    procs = Processes()
-    try:
-        result = run_swarm(procs, env, out, "--scenario", PAPER001_SCENARIO, "--mode", "lockstep", timeout=600)
-    finally:
-        procs.cleanup()
-        release(domain)
-    assert result.returncode == 0, result.stderr + result.stdout
-    return only_run_dir(out)
+    run_dir, _result = recorded_swarm_run(tmp_path_factory.mktemp("paper001_lockstep"), "--scenario", PAPER001_SCENARIO,
+                                          "--mode", "lockstep", timeout=600)
+    return run_dir
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+from scenario_edits import delete_key, set_key
 from uav_sim_node.frames import velocity_from_course
 from uav_sim_node.scenario import ScenarioError, load, resolve
 
@@ -167,74 +168,55 @@ def test_spec_of_unknown_id_raises():
         load(DEFAULT).spec("uav9")
 
 
-def _set(path, value):
-    """An edit setting raw[path...] = value (path of keys / list indices)."""
-    def edit(raw):
-        node = raw
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-    return edit
-
-
-def _delete(path):
-    def edit(raw):
-        node = raw
-        for key in path[:-1]:
-            node = node[key]
-        del node[path[-1]]
-    return edit
-
-
 INVALID = [
-    ("negative mass", _set(["aircraft", 1, "mass_kg"], -5.0), "aircraft[1].mass_kg"),
-    ("missing step_s", _delete(["step_s"]), "step_s"),
-    ("unknown top-level key", _set(["colour"], "red"), "colour"),
-    ("bad model kind", _set(["models", "point_mass", "kind"], "rotorcraft"), "models.point_mass.kind"),
-    ("duplicate id", _set(["aircraft", 1, "id"], "uav1"), "aircraft[1].id"),
-    ("id gap", _set(["aircraft", 3, "id"], "uav5"), "aircraft"),
-    ("malformed id", _set(["aircraft", 0, "id"], "uav0"), "aircraft[0].id"),
-    ("string for a number", _set(["formation", "radius_m"], "five hundred"), "formation.radius_m"),
-    ("NaN", _set(["formation", "airspeed_mps"], float("nan")), "formation.airspeed_mps"),
-    ("infinity", _set(["safety_distance_m"], float("inf")), "safety_distance_m"),
-    ("bool for a number", _set(["step_s"], True), "step_s"),
-    ("bad graph type", _set(["communication", "graph", "type"], "star"), "communication.graph.type"),
-    ("edge to unknown aircraft", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav1", "to": "uav9"}]}),
+    ("negative mass", set_key(["aircraft", 1, "mass_kg"], -5.0), "aircraft[1].mass_kg"),
+    ("missing step_s", delete_key(["step_s"]), "step_s"),
+    ("unknown top-level key", set_key(["colour"], "red"), "colour"),
+    ("bad model kind", set_key(["models", "point_mass", "kind"], "rotorcraft"), "models.point_mass.kind"),
+    ("duplicate id", set_key(["aircraft", 1, "id"], "uav1"), "aircraft[1].id"),
+    ("id gap", set_key(["aircraft", 3, "id"], "uav5"), "aircraft"),
+    ("malformed id", set_key(["aircraft", 0, "id"], "uav0"), "aircraft[0].id"),
+    ("string for a number", set_key(["formation", "radius_m"], "five hundred"), "formation.radius_m"),
+    ("NaN", set_key(["formation", "airspeed_mps"], float("nan")), "formation.airspeed_mps"),
+    ("infinity", set_key(["safety_distance_m"], float("inf")), "safety_distance_m"),
+    ("bool for a number", set_key(["step_s"], True), "step_s"),
+    ("bad graph type", set_key(["communication", "graph", "type"], "star"), "communication.graph.type"),
+    ("edge to unknown aircraft", set_key(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav1", "to": "uav9"}]}),
      "communication.graph.edges[0].to"),
-    ("edge from unknown aircraft", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav0", "to": "uav1"}]}),
+    ("edge from unknown aircraft", set_key(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav0", "to": "uav1"}]}),
      "communication.graph.edges[0].from"),
-    ("self-loop", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav2", "to": "uav2"}]}),
+    ("self-loop", set_key(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav2", "to": "uav2"}]}),
      "communication.graph.edges[0].to"),
-    ("non-positive edge weight", _set(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav1", "to": "uav2", "weight": 0}]}),
+    ("non-positive edge weight", set_key(["communication", "graph"], {"type": "explicit", "edges": [{"from": "uav1", "to": "uav2", "weight": 0}]}),
      "communication.graph.edges[0].weight"),
-    ("ring of zero neighbours", _set(["communication", "graph", "in_neighbours"], 0), "communication.graph.in_neighbours"),
-    ("ring of 1.5 neighbours", _set(["communication", "graph", "in_neighbours"], 1.5), "communication.graph.in_neighbours"),
-    ("duration not a multiple of step_s", _set(["duration_s"], 60.01), "duration_s"),
-    ("bad disturbance vector", _set(["disturbance"], {"type": "sinusoidal", "amplitude_mps2": [3, 4], "frequency_radps": [0.3, 0.4, 0.5]}),
+    ("ring of zero neighbours", set_key(["communication", "graph", "in_neighbours"], 0), "communication.graph.in_neighbours"),
+    ("ring of 1.5 neighbours", set_key(["communication", "graph", "in_neighbours"], 1.5), "communication.graph.in_neighbours"),
+    ("duration not a multiple of step_s", set_key(["duration_s"], 60.01), "duration_s"),
+    ("bad disturbance vector", set_key(["disturbance"], {"type": "sinusoidal", "amplitude_mps2": [3, 4], "frequency_radps": [0.3, 0.4, 0.5]}),
      "disturbance.amplitude_mps2"),
-    ("non-finite disturbance vector", _set(["disturbance"], {"type": "sinusoidal", "amplitude_mps2": [3, 4, 5],
+    ("non-finite disturbance vector", set_key(["disturbance"], {"type": "sinusoidal", "amplitude_mps2": [3, 4, 5],
                                                              "frequency_radps": [0.3, float("nan"), 0.5]}), "disturbance.frequency_radps"),
-    ("unknown model key", _set(["models", "autopilot", "max_bank_deg"], 30.0), "models.autopilot.max_bank_deg"),
-    ("max airspeed below min", _set(["models", "autopilot", "max_airspeed_mps"], 20.0), "models.autopilot.max_airspeed_mps"),
-    ("missing model parameter", _delete(["models", "point_mass", "max_thrust_n"]), "models.point_mass.max_thrust_n"),
-    ("unknown aircraft model", _set(["aircraft", 2, "model"], "glider"), "aircraft[2].model"),
-    ("unknown generate model", _set(["generate", "model"], "glider"), "generate.model"),
-    ("incomplete initial state", _set(["aircraft", 0, "initial"], {"position_m": [0, 0, 150], "airspeed_mps": 40}),
+    ("unknown model key", set_key(["models", "autopilot", "max_bank_deg"], 30.0), "models.autopilot.max_bank_deg"),
+    ("max airspeed below min", set_key(["models", "autopilot", "max_airspeed_mps"], 20.0), "models.autopilot.max_airspeed_mps"),
+    ("missing model parameter", delete_key(["models", "point_mass", "max_thrust_n"]), "models.point_mass.max_thrust_n"),
+    ("unknown aircraft model", set_key(["aircraft", 2, "model"], "glider"), "aircraft[2].model"),
+    ("unknown generate model", set_key(["generate", "model"], "glider"), "generate.model"),
+    ("incomplete initial state", set_key(["aircraft", 0, "initial"], {"position_m": [0, 0, 150], "airspeed_mps": 40}),
      "aircraft[0].initial.course_deg"),
-    ("bad estimator", _set(["communication", "estimate"], "kalman"), "communication.estimate"),
-    ("negative period", _set(["communication", "triggers", "periodic", "period_s"], -0.1), "communication.triggers.periodic.period_s"),
-    ("unknown trigger policy", _set(["communication", "trigger"], "dynamic_etm"), "communication.trigger"),
-    ("negative dynamic nu", _set(["communication", "triggers", "dynamic", "nu_per_s"], -2.0), "communication.triggers.dynamic.nu_per_s"),
-    ("missing static threshold", _set(["communication", "triggers", "static"], {"position_weight": 1.0, "velocity_weight": 1.0,
+    ("bad estimator", set_key(["communication", "estimate"], "kalman"), "communication.estimate"),
+    ("negative period", set_key(["communication", "triggers", "periodic", "period_s"], -0.1), "communication.triggers.periodic.period_s"),
+    ("unknown trigger policy", set_key(["communication", "trigger"], "dynamic_etm"), "communication.trigger"),
+    ("negative dynamic nu", set_key(["communication", "triggers", "dynamic", "nu_per_s"], -2.0), "communication.triggers.dynamic.nu_per_s"),
+    ("missing static threshold", set_key(["communication", "triggers", "static"], {"position_weight": 1.0, "velocity_weight": 1.0,
                                                                                 "min_inter_event_s": 0.0}), "communication.triggers.static.threshold"),
-    ("unknown trigger key", _set(["communication", "triggers", "dynamic", "sigma"], 1.0), "communication.triggers.dynamic.sigma"),
+    ("unknown trigger key", set_key(["communication", "triggers", "dynamic", "sigma"], 1.0), "communication.triggers.dynamic.sigma"),
     ("policy without parameters", lambda raw: raw["communication"].update(trigger="static", triggers={}),
      "communication.triggers.static"),
-    ("bad orbit direction", _set(["formation", "direction"], "sideways"), "formation.direction"),
-    ("negative gain", _set(["guidance", "position_gain_per_s"], -1.0), "guidance.position_gain_per_s"),
-    ("empty name", _set(["name"], ""), "name"),
-    ("aircraft not a list", _set(["aircraft"], {"id": "uav1"}), "aircraft"),
-    ("centre not a vector", _set(["formation", "center_m"], [0, 0]), "formation.center_m"),
+    ("bad orbit direction", set_key(["formation", "direction"], "sideways"), "formation.direction"),
+    ("negative gain", set_key(["guidance", "position_gain_per_s"], -1.0), "guidance.position_gain_per_s"),
+    ("empty name", set_key(["name"], ""), "name"),
+    ("aircraft not a list", set_key(["aircraft"], {"id": "uav1"}), "aircraft"),
+    ("centre not a vector", set_key(["formation", "center_m"], [0, 0]), "formation.center_m"),
 ]
 
 

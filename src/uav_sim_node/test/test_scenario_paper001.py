@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
+from scenario_edits import set_key
 from uav_sim_node.frames import course_to_yaw
 from uav_sim_node.scenario import FormationChange, ScenarioError, load, resolve
 
@@ -178,17 +179,8 @@ def test_slots_form_the_papers_squares():
 
 # ============================================================================ invalid variants
 
-def _set(path, value):
-    def edit(raw):
-        node = raw
-        for key in path[:-1]:
-            node = node[key]
-        node[path[-1]] = value
-    return edit
-
-
 def _explicit(*edges):
-    return _set(["communication", "graph"], {"type": "explicit", "pinned": {"uav1": 1.0},
+    return set_key(["communication", "graph"], {"type": "explicit", "pinned": {"uav1": 1.0},
                                              "edges": [{"from": a, "to": b} for a, b in edges]})
 
 
@@ -203,40 +195,40 @@ INVALID = [
     # edges only into the pinned aircraft: it reaches nobody
     ("pinned reaches nobody", _explicit(("uav2", "uav1"), ("uav3", "uav1"), ("uav4", "uav1")), "communication.graph",
      ["uav2", "uav3", "uav4"]),
-    ("nobody pinned", _set(["communication", "graph", "pinned"], {"uav1": 0.0}), "communication.graph.pinned", []),
-    ("empty pinning", _set(["communication", "graph", "pinned"], {}), "communication.graph.pinned", []),
-    ("negative pinning", _set(["communication", "graph", "pinned"], {"uav1": 1.0, "uav2": -1.0}),
+    ("nobody pinned", set_key(["communication", "graph", "pinned"], {"uav1": 0.0}), "communication.graph.pinned", []),
+    ("empty pinning", set_key(["communication", "graph", "pinned"], {}), "communication.graph.pinned", []),
+    ("negative pinning", set_key(["communication", "graph", "pinned"], {"uav1": 1.0, "uav2": -1.0}),
      "communication.graph.pinned.uav2", []),
     ("kinematic model under sliding mode", _kinematic_aircraft, "uav3.model", []),
-    ("eps_min = eps_max", _set(["collision_avoidance", "eps_min"], 5.0), "collision_avoidance.eps_max", []),
-    ("eps_min > eps_max", _set(["collision_avoidance", "eps_min"], 6.0), "collision_avoidance.eps_max", []),
-    ("obstacle eps_min ≥ eps_max", _set(["collision_avoidance", "obstacle_eps_max"], 3.0), "collision_avoidance.obstacle_eps_max", []),
-    ("eps_min not above 1", _set(["collision_avoidance", "eps_min"], 1.0), "collision_avoidance.eps_min", []),
-    ("minimum airspeed above the formation's speed", _set(["collision_avoidance", "min_airspeed_mps"], 210.0),
+    ("eps_min = eps_max", set_key(["collision_avoidance", "eps_min"], 5.0), "collision_avoidance.eps_max", []),
+    ("eps_min > eps_max", set_key(["collision_avoidance", "eps_min"], 6.0), "collision_avoidance.eps_max", []),
+    ("obstacle eps_min ≥ eps_max", set_key(["collision_avoidance", "obstacle_eps_max"], 3.0), "collision_avoidance.obstacle_eps_max", []),
+    ("eps_min not above 1", set_key(["collision_avoidance", "eps_min"], 1.0), "collision_avoidance.eps_min", []),
+    ("minimum airspeed above the formation's speed", set_key(["collision_avoidance", "min_airspeed_mps"], 210.0),
      "collision_avoidance.min_airspeed_mps", []),
     ("unknown avoidance key with method none", lambda raw: raw["collision_avoidance"].update(method="none", bogus_key=1),
      "collision_avoidance.bogus_key", []),
-    ("observer grid missing the initial velocity", _set(["guidance", "observer", "grid_lower_mps"], [205.0, -60.0, -60.0]),
+    ("observer grid missing the initial velocity", set_key(["guidance", "observer", "grid_lower_mps"], [205.0, -60.0, -60.0]),
      "guidance.observer.grid_lower_mps", ["uav1"]),
-    ("formation offsets under a bad id", _set(["formation", "offsets_m", "plane7"], [[0.0, 0.0, 0.0]] * 3), "formation.offsets_m.plane7", []),
-    ("obstacle eps_min not above 1", _set(["collision_avoidance", "obstacle_eps_min"], 0.5), "collision_avoidance.obstacle_eps_min", []),
-    ("obstacle radius 0", _set(["obstacles", 0, "radius_m"], 0.0), "obstacles[0].radius_m", []),
-    ("negative obstacle radius", _set(["obstacles", 0, "radius_m"], -15.0), "obstacles[0].radius_m", []),
-    ("stage times decreasing", _set(["formation", "stage_times_s"], [0.0, 40.0, 10.0]), "formation.stage_times_s", []),
-    ("stage times repeated", _set(["formation", "stage_times_s"], [0.0, 10.0, 10.0]), "formation.stage_times_s", []),
-    ("stage times not from 0", _set(["formation", "stage_times_s"], [1.0, 10.0, 40.0]), "formation.stage_times_s", []),
-    ("offsets one stage short", _set(["formation", "offsets_m", "uav2"], [[0.0, 50.0, 0.0], [0.0, 50.0, 50.0]]),
+    ("formation offsets under a bad id", set_key(["formation", "offsets_m", "plane7"], [[0.0, 0.0, 0.0]] * 3), "formation.offsets_m.plane7", []),
+    ("obstacle eps_min not above 1", set_key(["collision_avoidance", "obstacle_eps_min"], 0.5), "collision_avoidance.obstacle_eps_min", []),
+    ("obstacle radius 0", set_key(["obstacles", 0, "radius_m"], 0.0), "obstacles[0].radius_m", []),
+    ("negative obstacle radius", set_key(["obstacles", 0, "radius_m"], -15.0), "obstacles[0].radius_m", []),
+    ("stage times decreasing", set_key(["formation", "stage_times_s"], [0.0, 40.0, 10.0]), "formation.stage_times_s", []),
+    ("stage times repeated", set_key(["formation", "stage_times_s"], [0.0, 10.0, 10.0]), "formation.stage_times_s", []),
+    ("stage times not from 0", set_key(["formation", "stage_times_s"], [1.0, 10.0, 40.0]), "formation.stage_times_s", []),
+    ("offsets one stage short", set_key(["formation", "offsets_m", "uav2"], [[0.0, 50.0, 0.0], [0.0, 50.0, 50.0]]),
      "formation.offsets_m.uav2", []),
-    ("offsets one stage long", _set(["formation", "offsets_m", "uav3"], [[0.0, 0.0, 0.0]] * 4), "formation.offsets_m.uav3", []),
-    ("offset not a vector", _set(["formation", "offsets_m", "uav1", 1], [0.0, 50.0]), "formation.offsets_m.uav1[1].offset", []),
-    ("observer exponent 0.5", _set(["guidance", "observer", "exponent"], 0.5), "guidance.observer.exponent", []),
-    ("observer exponent 1", _set(["guidance", "observer", "exponent"], 1.0), "guidance.observer.exponent", []),
-    ("observer exponent 1.2", _set(["guidance", "observer", "exponent"], 1.2), "guidance.observer.exponent", []),
-    ("positive min load factor", _set(["models", "point_mass", "min_load_factor"], 0.5),
+    ("offsets one stage long", set_key(["formation", "offsets_m", "uav3"], [[0.0, 0.0, 0.0]] * 4), "formation.offsets_m.uav3", []),
+    ("offset not a vector", set_key(["formation", "offsets_m", "uav1", 1], [0.0, 50.0]), "formation.offsets_m.uav1[1].offset", []),
+    ("observer exponent 0.5", set_key(["guidance", "observer", "exponent"], 0.5), "guidance.observer.exponent", []),
+    ("observer exponent 1", set_key(["guidance", "observer", "exponent"], 1.0), "guidance.observer.exponent", []),
+    ("observer exponent 1.2", set_key(["guidance", "observer", "exponent"], 1.2), "guidance.observer.exponent", []),
+    ("positive min load factor", set_key(["models", "point_mass", "min_load_factor"], 0.5),
      "models.point_mass.min_load_factor", []),
-    ("non-positive sliding gain", _set(["guidance", "reaching_per_s"], [2.0, 0.0, 2.0]), "guidance.reaching_per_s", []),
-    ("unknown avoidance method", _set(["collision_avoidance", "method"], "cbf"), "collision_avoidance.method", []),
-    ("zero formation velocity", _set(["formation", "velocity_mps"], [0.0, 0.0, 0.0]), "formation.velocity_mps", []),
+    ("non-positive sliding gain", set_key(["guidance", "reaching_per_s"], [2.0, 0.0, 2.0]), "guidance.reaching_per_s", []),
+    ("unknown avoidance method", set_key(["collision_avoidance", "method"], "cbf"), "collision_avoidance.method", []),
+    ("zero formation velocity", set_key(["formation", "velocity_mps"], [0.0, 0.0, 0.0]), "formation.velocity_mps", []),
 ]
 
 
