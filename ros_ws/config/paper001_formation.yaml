@@ -46,7 +46,12 @@
 # - Lift: push-overs down to -3 g (min_load_factor). The obstacle lies above uav2's path, so the
 #   barrier's correction points mostly down; at 0 g (no negative lift) that is 1 g downwards only.
 # - Communication topology (Fig. 4 is not in the text): a directed ring with two in-neighbours
-#   each, uav1 pinned (the only aircraft with b_i > 0): every aircraft is reached from it.
+#   each. Every aircraft is pinned (b_i = 1: each knows its own desired trajectory, which the
+#   scenario gives all of them). Theorem 3 asks sigma_min(N) sigma_min(Q) > 3/2 with
+#   N = P (L + B); with every aircraft pinned P = I and sigma_min(N) = 1, so Q = 2 satisfies it
+#   (`uavswarm validate` checks it). With uav1 alone pinned sigma_min(N) = 0.19 and Q would have
+#   to exceed 7.8/s: a reaching gain four times this file's, which saturates the load factor in
+#   every formation change.
 name: paper001_formation
 description: Paper 001 formation change and obstacle avoidance, APF-CBF reference correction, FWNN observer, dynamic trigger.
 duration_s: 100.0
@@ -109,7 +114,7 @@ collision_avoidance:                    # derives the safety distance: r_min of 
     obstacle_delta: 0.1                 # obstacle: the safe set ends at 85 m
     decay_rate_per_s: 1.0               # gamma of alpha(h) = gamma h
   apf:
-    gain_m4ps: 200000000.0              # FIRAS gain: the least of 1e7, 3e7, 1e8, 2e8 that clears the obstacle
+    gain_m4ps: 300000000.0              # FIRAS gain: the least of 1e7, 3e7, 1e8, 2e8, 3e8 that clears the obstacle
 communication:
   trigger:
     policy: dynamic
@@ -118,7 +123,7 @@ communication:
   graph:
     type: ring
     in_neighbours: 2
-    pinned: {uav1: 1.0}
+    pinned: {uav1: 1.0, uav2: 1.0, uav3: 1.0, uav4: 1.0}
   estimate: reference_offset
 disturbance:
   type: sinusoidal

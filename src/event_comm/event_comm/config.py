@@ -18,7 +18,8 @@ from typing import Annotated, Literal, Mapping, Optional, Union, get_args
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .estimators import Estimator, EstimatorName
-from .triggers import DynamicTrigger, PeriodicTrigger, StaticTrigger, TriggerFunction, TriggerPolicy
+from .triggers import (DisturbanceTerm, DynamicTrigger, EventCondition, PeriodicTrigger, StaticTrigger, TriggerFunction, TriggerPolicy,
+                       Watch)
 
 
 class Config(BaseModel):
@@ -40,24 +41,28 @@ class PeriodicTriggerConfig(Config):
 
 
 class EventTriggerConfig(Config):
-    """What both event triggers watch: T = w_p |E_p|² + w_v |E_v|² (paper 001 eq. 26 without its
-    ‖ŵ‖²/2 term, see `triggers.TriggerFunction`), E the gap between the aircraft's state and its
-    receivers' estimate of it."""
+    """What both event triggers watch: T = w_p |E_p|² + w_v |E_v|² (+ the ŵ term) of paper 001
+    eq. 26 at every sample, E the gap since the last broadcast (see `triggers`)."""
 
     position_weight: float = Field(ge=0.0, description="w_p of the trigger function (1/m²)")
     velocity_weight: float = Field(ge=0.0, description="w_v of the trigger function (1/(m/s)²)")
     min_inter_event_s: float = Field(ge=0.0, description="no event sooner than this after the last (s): the explicit bound against Zeno behaviour")
+    sample_steps: int = Field(1, ge=1, description="evaluate the trigger every this many steps (the paper samples every 0.1 s)")
+    watch: Watch = Field("estimate", description="estimate: the receivers' estimate of this aircraft drifting; "
+                                                 "tracking_error: the paper's E = e − e(t_k) against the corrected reference")
+    disturbance_term: DisturbanceTerm = Field("increment", description="eq. 26's ŵ term: none, literal ½‖ŵ‖², or increment "
+                                                                       "½‖ŵ − ŵ(t_k)‖² (0 after each event, as the Zeno proof needs)")
 
-    @property
-    def trigger_function(self) -> TriggerFunction:
-        return TriggerFunction(self.position_weight, self.velocity_weight)
+    def condition(self, step_s: float, receivers_estimate: Estimator) -> EventCondition:
+        return EventCondition(receivers_estimate, TriggerFunction(self.position_weight, self.velocity_weight), self.min_inter_event_s,
+                              self.sample_steps * step_s if self.sample_steps > 1 else 0.0, self.watch, self.disturbance_term)
 
 
 class StaticTriggerConfig(EventTriggerConfig):
     threshold: float = Field(gt=0.0, description="fire when T exceeds this (dimensionless): the paper's SETM")
 
-    def build(self, _step_s: float, receivers_estimate: Estimator) -> StaticTrigger:
-        return StaticTrigger(receivers_estimate, self.trigger_function, self.threshold, self.min_inter_event_s)
+    def build(self, step_s: float, receivers_estimate: Estimator) -> StaticTrigger:
+        return StaticTrigger(self.condition(step_s, receivers_estimate), self.threshold)
 
 
 class DynamicTriggerConfig(EventTriggerConfig):
@@ -65,9 +70,8 @@ class DynamicTriggerConfig(EventTriggerConfig):
     j_gain: float = Field(gt=0.0, description="J_i of eq. 27 (1/s): larger fires less")
     initial: float = Field(0.0, ge=0.0, description="u_adp(0), the dynamic threshold at the start")
 
-    def build(self, _step_s: float, receivers_estimate: Estimator) -> DynamicTrigger:
-        return DynamicTrigger(receivers_estimate, self.trigger_function, self.nu_per_s, self.j_gain, self.min_inter_event_s,
-                              self.initial)
+    def build(self, step_s: float, receivers_estimate: Estimator) -> DynamicTrigger:
+        return DynamicTrigger(self.condition(step_s, receivers_estimate), self.nu_per_s, self.j_gain, self.initial)
 
 
 class TriggerConfig(Config):

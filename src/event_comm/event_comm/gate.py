@@ -6,7 +6,7 @@ from typing import Optional
 
 import numpy as np
 
-from .reports import BroadcastReport
+from .reports import NO_CORRECTION, BroadcastReport, Correction
 from .triggers import TriggerPolicy
 
 
@@ -24,13 +24,17 @@ class BroadcastGate:
     last_sent: Optional[BroadcastReport] = None
     counters: GateCounters = field(default_factory=GateCounters)
 
-    def maybe_broadcast(self, t: float, position_m: np.ndarray, velocity_mps: np.ndarray) -> Optional[BroadcastReport]:
-        if not self.trigger.should_send(t, position_m, velocity_mps, self.last_sent):
+    def maybe_broadcast(self, t: float, position_m: np.ndarray, velocity_mps: np.ndarray, correction: Correction = NO_CORRECTION,
+                        disturbance_mps2=None) -> Optional[BroadcastReport]:
+        """The report to send at t, or None: the trigger decides from the state, the sender's
+        reference correction and its disturbance estimate ŵ (m/s²; None: no observer)."""
+        if not self.trigger.should_send(t, position_m, velocity_mps, self.last_sent, correction, disturbance_mps2):
             self.counters.suppressed += 1
             return None
         if self.last_sent is not None:
             self.counters.last_inter_event_s = t - self.last_sent.stamp_s
-        report = BroadcastReport(self.sender, self.counters.events + 1, t, np.array(position_m, float), np.array(velocity_mps, float))
+        report = BroadcastReport(self.sender, self.counters.events + 1, t, np.array(position_m, float), np.array(velocity_mps, float),
+                                 correction)
         self.counters.events += 1
         self.last_sent = report
         return report

@@ -8,15 +8,19 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .estimators import Estimator, ZeroOrderHold
-from .reports import BroadcastReport, ReportRejected, validate_report
+from .reports import BroadcastReport, Correction, ReportRejected, validate_report
 
 
 @dataclass(frozen=True)
 class NeighbourEstimate:
+    """A neighbour as this aircraft knows it at time t: its estimated position and velocity, how
+    old the report behind them is, and the reference correction the report carried."""
+
     sender: str
     position_m: np.ndarray
     velocity_mps: np.ndarray
     age_s: float
+    correction: Correction
 
 
 class NeighbourTable:
@@ -56,5 +60,5 @@ class NeighbourTable:
             report = self.latest.get(sender)
             if report is not None:
                 position, velocity = self.estimators[sender].predict(report, t)
-                out.append(NeighbourEstimate(sender, position, velocity, t - report.stamp_s))
+                out.append(NeighbourEstimate(sender, position, velocity, t - report.stamp_s, report.correction))
         return out

@@ -11,15 +11,34 @@ MAX_PLAUSIBLE_SPEED_MPS = 1000.0
 
 
 @dataclass(frozen=True)
+class Correction:
+    """How far the sender's corrected reference (Algorithm 1) is from its desired trajectory:
+    p_ref − p_d (m) and v_ref − v_d (m/s), ENU. Zero while it avoids nothing."""
+
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+
+    @classmethod
+    def none(cls) -> Correction:
+        return cls(np.zeros(3), np.zeros(3))
+
+
+NO_CORRECTION = Correction.none()
+
+
+@dataclass(frozen=True)
 class BroadcastReport:
     """State shared on `/uavK/broadcast`: sender id, its broadcast sequence number (1, 2, ...),
-    the time it was sampled (s), ENU position (m) and velocity (m/s)."""
+    the time it was sampled (s), ENU position (m) and velocity (m/s), and its reference
+    correction then, from which a receiver knows the sender's tracking error against its corrected
+    reference, e(t_k) = p(t_k) − p_d(t_k) − (p_ref − p_d)(t_k): paper 001 eq. 32's e_j(t_k)."""
 
     sender: str
     seq: int
     stamp_s: float
     position_m: np.ndarray
     velocity_mps: np.ndarray
+    correction: Correction = NO_CORRECTION
 
 
 class ReportRejected(ValueError):
@@ -27,7 +46,8 @@ class ReportRejected(ValueError):
 
 
 def validate_report(report: BroadcastReport) -> BroadcastReport:
-    values = [report.stamp_s, *report.position_m, *report.velocity_mps]
+    values = [report.stamp_s, *report.position_m, *report.velocity_mps, *report.correction.position_m,
+              *report.correction.velocity_mps]
     if not all(math.isfinite(v) for v in values):
         raise ReportRejected(f"report {report.seq} from {report.sender} has a non-finite field")
     speed = float(np.linalg.norm(report.velocity_mps))

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from event_comm import (BroadcastGate, ConstantVelocity, DynamicTrigger, StaticTrigger, TriggerFunction, ZeroOrderHold,
+from event_comm import (BroadcastGate, ConstantVelocity, DynamicTrigger, EventCondition, StaticTrigger, TriggerFunction, ZeroOrderHold,
                         measurement_errors)
 
 DT = 0.02
@@ -47,7 +47,7 @@ def test_measurement_errors_are_state_minus_receivers_estimate():
 def test_static_trigger_fires_when_the_error_crosses_its_threshold():
     # T = |E_p|² = (1 m/s · τ)² crosses 0.21² at τ = 0.21 s: an event at the first step past it,
     # every 0.22 s on the 0.02 s grid (the first one at t = 0)
-    times, gate = drift_run(StaticTrigger(ZeroOrderHold(), UNIT, threshold=0.21**2, min_inter_event_s=0.0))
+    times, gate = drift_run(StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), threshold=0.21**2))
     gaps = np.diff(times)
     assert times[0] == 0.0 and gaps == pytest.approx(np.full(gaps.size, 0.22), abs=1e-9)
     assert gate.counters.events == len(times) and gate.counters.suppressed == 500 - len(times)
@@ -55,27 +55,27 @@ def test_static_trigger_fires_when_the_error_crosses_its_threshold():
 
 def test_static_trigger_resets_after_each_event():
     """A trigger that never reset its error would fire at every step after the first crossing."""
-    times, _ = drift_run(StaticTrigger(ZeroOrderHold(), UNIT, threshold=0.04, min_inter_event_s=0.0))
+    times, _ = drift_run(StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), threshold=0.04))
     assert len(times) < 500 * DT / 0.2 + 2
 
 
 def test_static_trigger_is_quiet_when_the_estimate_is_exact():
-    times, _ = drift_run(StaticTrigger(ConstantVelocity(), UNIT, threshold=1e-6, min_inter_event_s=0.0), speed_error_mps=0.0)
+    times, _ = drift_run(StaticTrigger(EventCondition(ConstantVelocity(), UNIT, 0.0), threshold=1e-6), speed_error_mps=0.0)
     assert times == [0.0]
 
 
 @settings(max_examples=40, deadline=None)
 @given(min_interval=st.floats(0.0, 0.5), threshold=st.floats(1e-6, 0.1))
 def test_no_event_comes_sooner_than_the_minimum_inter_event_time(min_interval, threshold):
-    for trigger in (StaticTrigger(ZeroOrderHold(), UNIT, threshold, min_interval),
-                    DynamicTrigger(ZeroOrderHold(), UNIT, 2.0, threshold, min_interval)):
+    for trigger in (StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, min_interval), threshold),
+                    DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, min_interval), 2.0, threshold)):
         times, _ = drift_run(trigger, speed_error_mps=50.0)
         gaps = np.diff(times)
         assert gaps.size > 0 and gaps.min() >= min_interval - 1e-9 and gaps.min() > 0
 
 
 def test_dynamic_variable_follows_the_exact_solution_and_stays_nonnegative():
-    trigger = DynamicTrigger(ZeroOrderHold(), UNIT, nu_per_s=2.0, j_gain=0.2, min_inter_event_s=0.0, initial=1.0)
+    trigger = DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), nu_per_s=2.0, j_gain=0.2, initial=1.0)
     trigger.advance(0.0, 0.0)
     trigger.advance(0.5, 0.05)  # T held at 0.05: u = u* + (u0 − u*) e^{−ν t}, u* = (J − T)/ν
     steady = (0.2 - 0.05) / 2.0
@@ -86,15 +86,15 @@ def test_dynamic_variable_follows_the_exact_solution_and_stays_nonnegative():
 
 def test_dynamic_trigger_needs_positive_parameters():
     with pytest.raises(ValueError, match="nu_per_s"):
-        DynamicTrigger(ZeroOrderHold(), UNIT, 0.0, 0.2, 0.0)
+        DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), 0.0, 0.2)
     with pytest.raises(ValueError, match="j_gain"):
-        DynamicTrigger(ZeroOrderHold(), UNIT, 2.0, -0.2, 0.0)
+        DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), 2.0, -0.2)
     with pytest.raises(ValueError, match="min_inter_event_s"):
-        StaticTrigger(ZeroOrderHold(), UNIT, 0.1, -1.0)
+        StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, -1.0), 0.1)
 
 
 def count_dynamic(nu, j):
-    times, _ = drift_run(DynamicTrigger(ZeroOrderHold(), UNIT, nu_per_s=nu, j_gain=j, min_inter_event_s=0.0, initial=j / nu))
+    times, _ = drift_run(DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), nu_per_s=nu, j_gain=j, initial=j / nu))
     return len(times)
 
 
@@ -111,7 +111,7 @@ def test_remark_2_larger_j_means_fewer_triggers():
 def test_dynamic_threshold_stays_between_its_bounds():
     """Between events u_adp stays within [min(u0, J/(1+ν)), max(u0, J/ν)] (the docstring's argument)."""
     nu, j, u0 = 2.0, 0.2, 0.1
-    trigger = DynamicTrigger(ZeroOrderHold(), UNIT, nu_per_s=nu, j_gain=j, min_inter_event_s=0.0, initial=u0)
+    trigger = DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), nu_per_s=nu, j_gain=j, initial=u0)
     gate = BroadcastGate("uav1", trigger)
     for k in range(2000):
         t = k * DT
@@ -122,7 +122,7 @@ def test_dynamic_threshold_stays_between_its_bounds():
 def test_dynamic_trigger_fires_less_than_a_static_one_below_its_floor():
     """So a dynamic trigger sends fewer messages than a static one whose threshold lies below
     J/(1+ν), and more than one above J/ν: where the paper's DETM < SETM comes from."""
-    dynamic, _ = drift_run(DynamicTrigger(ZeroOrderHold(), UNIT, nu_per_s=2.0, j_gain=0.2, min_inter_event_s=0.0, initial=0.1))
-    below, _ = drift_run(StaticTrigger(ZeroOrderHold(), UNIT, threshold=0.05, min_inter_event_s=0.0))
-    above, _ = drift_run(StaticTrigger(ZeroOrderHold(), UNIT, threshold=0.12, min_inter_event_s=0.0))
+    dynamic, _ = drift_run(DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), nu_per_s=2.0, j_gain=0.2, initial=0.1))
+    below, _ = drift_run(StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), threshold=0.05))
+    above, _ = drift_run(StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), threshold=0.12))
     assert len(above) < len(dynamic) < len(below)

@@ -181,6 +181,8 @@ class SlidingModeConfig(Config):
     position_per_s2: PositiveDiagonal = Field(description="diagonal of H (1/s²)")
     reaching_per_s: PositiveDiagonal = Field(description="diagonal of Q (1/s)")
     observer: Observer = Field(NoObserverConfig(type="none"), description="disturbance observer (--observer overrides its type)")
+    sampled_errors: bool = Field(False, description="eq. 40 on the own errors of the last broadcast, e(t_k), as the paper writes "
+                                                    "them (false: measured every step)")
 
     def tracker(self, pinning: float) -> SlidingModeTracker:
         return SlidingModeTracker(SlidingModeGains(self.surface_per_s, self.position_per_s2, self.reaching_per_s), pinning)

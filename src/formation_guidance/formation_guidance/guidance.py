@@ -1,33 +1,48 @@
-"""Paper 001's onboard guidance of one aircraft, behind the `command(t, state, neighbours)` call of
-the skeleton's tracker (Fig. 3 of the paper):
+"""Paper 001's onboard guidance of one aircraft, behind the `command(t, state, neighbours,
+broadcast)` call of the skeleton's tracker (Fig. 3 of the paper):
 
     desired (p_d, v_d, a_d)  →  Algorithm 1 (APF-CBF or APF)  →  (p_ref, v_ref, a_ref)
+    the trigger decides whether to broadcast, from the state and the correction p_ref − p_d
     (p_ref, v_ref, a_ref), ŵ, neighbours' errors  →  sliding-mode law (eq. 40)  →  a  →  u = B⁻¹(a + E)
     observer (eq. 19-20) ← measured position, known acceleration B u − E of the command flown
 
 The neighbours are what this aircraft's table holds (their broadcasts, estimated forward by the
 receivers' estimator), in roster order; the same numbers feed the safety filter (their positions)
-and the consensus errors (their errors against their desired trajectories). ŵ at step k is the
-observer's estimate propagated from step k−1, the latest it can have before the command of k.
+and the consensus errors. A neighbour's error is taken, as eq. 32 takes it, against its corrected
+reference: e_j = p̂_j − p_d,j(t) − (p_ref,j − p_d,j)(t_k), its correction travelling in its
+broadcast. So an aircraft that avoids, and tracks its corrected reference, does not drag the
+others along; and with the `reference_offset` estimator e_j is exactly the paper's event-sampled
+e_j(t_k). The aircraft's own errors are against its corrected reference too: measured every step,
+or (`sampled_errors`) held from its last broadcast, e_i(t_k), as eq. 40 writes them. ŵ at step k
+is the observer's estimate propagated from step k−1, the latest it can have before the command of
+k.
 """
 from __future__ import annotations
 
-from typing import Mapping, Optional, Sequence
+from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
 from collision_avoidance import CorrectedReference, ReferenceCorrection, Spheres
+from event_comm import Correction
+
 from .references import Reference
 from .sliding_mode import NeighbourError, SlidingModeTracker
+
+Broadcast = Callable[[Correction, Optional[np.ndarray]], bool]
+"""The gate's decision at this step: called once, with the reference correction and ŵ (None
+without observer); True when the aircraft broadcasts."""
 
 
 class FormationGuidance:
     """neighbour_shares: the part of each pair's barrier this aircraft takes (½ when the neighbour
-    hears it too, else 1). observer: None for a controller without disturbance estimate (ŵ = 0)."""
+    hears it too, else 1). observer: None for a controller without disturbance estimate (ŵ = 0).
+    sampled_errors: eq. 40 on the own errors of the last broadcast (see the module docstring)."""
 
     def __init__(self, plant, reference: Reference, neighbour_references: Mapping[str, Reference],
                  neighbour_weights: Mapping[str, float], neighbour_shares: Mapping[str, float], neighbour_radius_m: float,
-                 tracker: SlidingModeTracker, correction: ReferenceCorrection, obstacles: Spheres, observer, step_s: float):
+                 tracker: SlidingModeTracker, correction: ReferenceCorrection, obstacles: Spheres, observer, step_s: float,
+                 sampled_errors: bool = False):
         self.plant = plant
         self.reference = reference
         self.neighbour_references = dict(neighbour_references)
@@ -39,19 +54,26 @@ class FormationGuidance:
         self.obstacles = obstacles
         self.observer = observer
         self.step_s = step_s
+        self.sampled_errors = sampled_errors
+        self.held_errors: Optional[tuple[np.ndarray, np.ndarray]] = None
         self.last_reference: Optional[CorrectedReference] = None
 
     @property
     def disturbance_estimate(self) -> np.ndarray:
         return np.zeros(3) if self.observer is None else self.observer.estimate.disturbance_mps2
 
-    def command(self, t: float, state: np.ndarray, neighbours: Sequence) -> np.ndarray:
+    def command(self, t: float, state: np.ndarray, neighbours: Sequence, broadcast: Broadcast) -> np.ndarray:
         own = self.plant.kinematics(state)
-        reference = self.correction.correct(own.position_m, self.reference.sample(t), self._bodies(neighbours),
-                                            self.obstacles, [self.neighbour_shares[n.sender] for n in neighbours])
-        acceleration = self.tracker.acceleration(own.position_m - reference.position_m,
-                                                 own.velocity_mps - reference.velocity_mps,
-                                                 reference.acceleration_mps2, self.disturbance_estimate,
+        desired = self.reference.sample(t)
+        reference = self.correction.correct(own.position_m, desired, self._bodies(neighbours), self.obstacles,
+                                            [self.neighbour_shares[n.sender] for n in neighbours])
+        correction = Correction(reference.position_m - desired.position_m, reference.velocity_mps - desired.velocity_mps)
+        errors = (own.position_m - reference.position_m, own.velocity_mps - reference.velocity_mps)
+        fired = broadcast(correction, None if self.observer is None else self.disturbance_estimate)
+        if fired or not self.sampled_errors or self.held_errors is None:
+            self.held_errors = errors
+        position_error, velocity_error = self.held_errors
+        acceleration = self.tracker.acceleration(position_error, velocity_error, reference.acceleration_mps2, self.disturbance_estimate,
                                                  self._neighbour_errors(t, neighbours))
         command = self.plant.command_for(state, reference.velocity_mps, acceleration)
         if self.observer is not None:
@@ -67,8 +89,8 @@ class FormationGuidance:
         errors = []
         for n in neighbours:
             desired = self.neighbour_references[n.sender].sample(t)
-            errors.append(NeighbourError(self.neighbour_weights[n.sender], n.position_m - desired.position_m,
-                                         n.velocity_mps - desired.velocity_mps))
+            errors.append(NeighbourError(self.neighbour_weights[n.sender], n.position_m - desired.position_m - n.correction.position_m,
+                                         n.velocity_mps - desired.velocity_mps - n.correction.velocity_mps))
         return errors
 
     def diagnostics(self) -> dict[str, object]:

@@ -21,6 +21,8 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from event_comm import NO_CORRECTION
+
 from .references import Reference
 
 
@@ -48,8 +50,9 @@ class ReferenceTracker:
         self.neighbour_weights = dict(neighbour_weights)
         self.gains = gains
 
-    def command(self, t: float, state: np.ndarray, neighbours: Sequence) -> np.ndarray:
-        """`neighbours`: estimates with `.sender`, `.position_m`, in roster order."""
+    def command(self, t: float, state: np.ndarray, neighbours: Sequence, broadcast) -> np.ndarray:
+        """`neighbours`: estimates with `.sender`, `.position_m`, in roster order. `broadcast`: the
+        gate's decision (called once; this law corrects no reference and estimates no disturbance)."""
         g = self.gains
         own = self.plant.kinematics(state)
         ref = self.reference.sample(t)
@@ -61,6 +64,7 @@ class ReferenceTracker:
         correction = saturate_norm(-g.position_gain_per_s * deviation - g.consensus_gain_per_s * coupling, g.max_correction_mps)
         velocity_des = ref.velocity_mps + correction
         accel_des = ref.acceleration_mps2 + g.velocity_gain_per_s * (velocity_des - own.velocity_mps)
+        broadcast(NO_CORRECTION, None)
         return self.plant.command_for(state, velocity_des, accel_des)
 
     def diagnostics(self) -> dict[str, object]:

@@ -315,3 +315,44 @@ def test_constant_unestimated_disturbance_leaves_the_steady_error_w_over_h_plus_
     # after 40 s the slowest pole (−0.65/s) has left e^{−26} of the transient
     np.testing.assert_allclose(errors[-1], steady, rtol=0, atol=1e-6)
     np.testing.assert_allclose(rates[-1], 0.0, rtol=0, atol=1e-6)
+
+
+# ============================================================================ Theorem 3's gain condition
+
+def test_theorem3_with_every_aircraft_pinned_has_p_identity_and_n_the_graph():
+    """b_i = 1 for all on a balanced graph: (L + I) 1 = (L + I)ᵀ 1 = 1, so v = w = 1, P = I and
+    N = L + I; for the complete graph of four L + I has the eigenvalues 1 and 5 (symmetric), so
+    σ̲(N) = 1 and Q = 2 gives 2 > 3/2."""
+    from formation_guidance.graph import theorem3_check
+
+    ids = ["uav1", "uav2", "uav3", "uav4"]
+    complete = {r: tuple((s, 1.0) for s in ids if s != r) for r in ids}
+    check = theorem3_check(ids, complete, {a: 1.0 for a in ids}, (2.0, 3.0, 2.5))
+    np.testing.assert_allclose(check.weights_p, 1.0)
+    assert check.sigma_n == pytest.approx(1.0) and check.sigma_q == 2.0
+    assert check.holds and check.product == pytest.approx(2.0)
+    assert not theorem3_check(ids, complete, {a: 1.0 for a in ids}, (1.4, 3.0, 3.0)).holds
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(2, 7), data=st.data())
+def test_theorem3_weights_make_p_times_l_plus_b_positive_definite(n, data):
+    """For L + B a nonsingular M-matrix, P = diag(w/v) (v = (L + B)⁻¹ 1, w = (L + B)⁻ᵀ 1) is
+    positive and P (L + B) + (L + B)ᵀ P > 0; σ̲(N) is the least singular value of P (L + B)."""
+    from formation_guidance.graph import theorem3_check
+
+    ids = [f"uav{k}" for k in range(1, n + 1)]
+    chain = {ids[i]: ((ids[i - 1], 1.0),) if i else () for i in range(n)}  # a spanning chain from uav1
+    extra = data.draw(st.lists(st.tuples(st.sampled_from(ids), st.sampled_from(ids), st.floats(0.1, 3.0)), max_size=8))
+    in_edges = {r: dict(e) for r, e in chain.items()}
+    for sender, receiver, weight in extra:
+        if sender != receiver:
+            in_edges[receiver][sender] = weight
+    in_edges = {r: tuple(e.items()) for r, e in in_edges.items()}
+    pinning = {ids[0]: data.draw(st.floats(0.2, 2.0)), **{a: data.draw(st.sampled_from([0.0, 0.5])) for a in ids[1:]}}
+    check = theorem3_check(ids, in_edges, pinning, (1.0, 1.0, 1.0))
+    matrix = laplacian_plus_pinning(ids, in_edges, pinning)
+    p = np.diag(check.weights_p)
+    assert np.all(check.weights_p > 0)
+    assert np.linalg.eigvalsh(p @ matrix + matrix.T @ p).min() > 0
+    assert check.sigma_n == pytest.approx(np.linalg.svd(p @ matrix, compute_uv=False).min())

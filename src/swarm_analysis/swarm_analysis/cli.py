@@ -30,8 +30,12 @@ def run_name(scenario_name: str, mode: str) -> str:
 def cmd_validate(args) -> int:
     if args.schema is not None:
         return write_schema(args.schema)
+    from uav_sim_node.scenario import warnings
+
     scenario = from_arguments(args)
     print(f"{args.scenario}: valid ({len(scenario.ids)} aircraft, {scenario.duration_s:g} s in steps of {scenario.step_s:g} s)")
+    for warning in warnings(scenario):
+        print(f"warning: {warning}", file=sys.stderr)
     return 0
 
 

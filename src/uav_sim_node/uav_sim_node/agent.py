@@ -48,10 +48,21 @@ class AircraftAgent:
         self.next_step = k + 1
 
     def decide(self, k: int) -> Optional[BroadcastReport]:
+        """The command of step k, and the report to broadcast (None when the trigger does not
+        fire): the guidance asks the gate once, with what only it knows (its reference correction,
+        its disturbance estimate)."""
         t = self.time_of(k)
-        self.command = self.guidance.command(t, self.state, self.neighbours.estimates(t))
         kin = self.kinematics()
-        return self.gate.maybe_broadcast(t, kin.position_m, kin.velocity_mps)
+        reports = []
+
+        def broadcast(correction, disturbance_mps2) -> bool:
+            reports.append(self.gate.maybe_broadcast(t, kin.position_m, kin.velocity_mps, correction, disturbance_mps2))
+            return reports[-1] is not None
+
+        self.command = self.guidance.command(t, self.state, self.neighbours.estimates(t), broadcast)
+        if len(reports) != 1:
+            raise RuntimeError(f"{self.id}: the guidance asked the gate {len(reports)} times at step {k}, expected once")
+        return reports[0]
 
     def kinematics(self) -> Kinematics:
         return self.plant.kinematics(self.state)
@@ -106,4 +117,4 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
                         np.array([o.radius_m for o in scenario.obstacles]))
     return FormationGuidance(plant, scenario.desired_trajectory(spec.id), _neighbour_references(scenario, spec.id), dict(in_edges),
                              shares, radius_m, guidance.tracker(comm.pinning[spec.id]), correction, obstacles,
-                             guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s)
+                             guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s, guidance.sampled_errors)

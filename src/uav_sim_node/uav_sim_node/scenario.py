@@ -32,6 +32,7 @@ from pydantic import Field, ValidationError
 from collision_avoidance import METHODS, AvoidanceConfig, ObstacleConfig
 from event_comm import POLICIES, Communication, CommunicationConfig
 from formation_guidance import unreached_from_pinned
+from formation_guidance.graph import theorem3_check
 from formation_guidance.config import (OBSERVER_TYPES, Formation, FormationChangeConfig, Guidance, OrbitConfig, SlidingModeConfig,
                                        observer_type)
 from formation_guidance.references import Reference
@@ -350,6 +351,16 @@ def _check_observer_grid(roster, guidance: SlidingModeConfig) -> None:
         if not observer.covers(velocity):
             raise ScenarioError("guidance.observer.grid_lower_mps", [list(observer.grid_lower_mps), list(observer.grid_upper_mps)],
                                 f"a rule grid that covers {spec.id}'s initial velocity {[round(float(v), 2) for v in velocity]} m/s")
+
+
+def warnings(scenario: Scenario) -> list[str]:
+    """What a valid scenario does not guarantee: for the sliding-mode guidance, paper 001
+    Theorem 3's gain condition (its UUB proof covers the run only when it holds)."""
+    if not isinstance(scenario.guidance, SlidingModeConfig):
+        return []
+    comm = scenario.communication
+    check = theorem3_check(scenario.ids, comm.in_edges, comm.pinning, scenario.guidance.reaching_per_s)
+    return [] if check.holds else [check.describe()]
 
 
 # ----------------------------------------------------------------------------- command line

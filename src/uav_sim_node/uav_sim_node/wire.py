@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header, UInt64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
-from event_comm import BroadcastReport
+from event_comm import BroadcastReport, Correction
 
 from .frames import quaternion_from_euler, rotation_from_quaternion
 from .plants import Kinematics
@@ -81,17 +81,30 @@ def state_message(aircraft_id: str, t_s: float, kin: Kinematics, msg: Odometry |
     return odometry(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad, msg)
 
 
+CORRECTION_SLOTS = slice(0, 6)
+"""Where a broadcast carries the sender's reference correction (p_ref − p_d in m, v_ref − v_d in
+m/s, ENU): the first six entries of `twist.covariance`. The broadcast states its velocity exactly
+and reports no covariance, and the 36 doubles go out either way, so this costs no byte; the other
+30 stay zero. Receivers need it for paper 001 eq. 32: a neighbour's error against its corrected
+reference."""
+
+
 def broadcast_message(report: BroadcastReport, msg: Odometry | None = None) -> Odometry:
-    """The shared state: orientation along the velocity vector (roll unknown to the receiver: 0)."""
+    """The shared state: orientation along the velocity vector (roll unknown to the receiver: 0),
+    and the reference correction in `twist.covariance` (CORRECTION_SLOTS)."""
     vx, vy, vz = report.velocity_mps
     yaw = math.atan2(vy, vx)
     pitch = math.atan2(vz, math.hypot(vx, vy))
-    return odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, msg)
+    msg = odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, msg)
+    msg.twist.covariance[CORRECTION_SLOTS] = np.concatenate((report.correction.position_m, report.correction.velocity_mps))
+    return msg
 
 
 def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastReport:
     """`seq` is the receiver's count of this sender's broadcasts (reliable DDS delivers them in order)."""
-    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg))
+    carried = np.array(msg.twist.covariance[CORRECTION_SLOTS], float)
+    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg),
+                           Correction(carried[:3], carried[3:]))
 
 
 def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:
