@@ -15,6 +15,7 @@ class GateCounters:
     events: int = 0
     suppressed: int = 0
     last_inter_event_s: float = float("nan")
+    shortest_inter_event_s: float = float("inf")
 
 
 @dataclass
@@ -33,6 +34,7 @@ class BroadcastGate:
             return None
         if self.last_sent is not None:
             self.counters.last_inter_event_s = t - self.last_sent.stamp_s
+            self.counters.shortest_inter_event_s = min(self.counters.shortest_inter_event_s, self.counters.last_inter_event_s)
         report = BroadcastReport(self.sender, self.counters.events + 1, t, np.array(position_m, float), np.array(velocity_mps, float),
                                  correction)
         self.counters.events += 1

@@ -126,3 +126,67 @@ def test_dynamic_trigger_fires_less_than_a_static_one_below_its_floor():
     below, _ = drift_run(StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), threshold=0.05))
     above, _ = drift_run(StaticTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), threshold=0.12))
     assert len(above) < len(dynamic) < len(below)
+
+
+# ============================================================================ eq. 26-27 as written
+
+def test_after_an_event_u_adp_is_propagated_with_the_reset_value():
+    """The event resets E to 0, so over the next interval T is held at 0 (no ŵ term): u_adp follows
+    u* + (u(t_k) − u*) e^{−ν Δt} with u* = J/ν, not the value of T that fired."""
+    nu, j = 2.0, 0.2
+    trigger = DynamicTrigger(EventCondition(ZeroOrderHold(), UNIT, 0.0), nu_per_s=nu, j_gain=j, initial=0.1)
+    gate = BroadcastGate("uav1", trigger)
+    gate.maybe_broadcast(0.0, np.zeros(3), np.zeros(3))  # the first call: an event
+    assert gate.maybe_broadcast(DT, np.array([1.0, 0.0, 0.0]), np.zeros(3)) is not None  # T = 1 > u: fires
+    u_at_event = trigger.u_adp
+    assert trigger.last_value == pytest.approx(1.0) and trigger.held_value == 0.0
+    gate.maybe_broadcast(2 * DT, np.array([1.0, 0.0, 0.0]), np.zeros(3))  # E = 0 again against the new report
+    steady = j / nu
+    assert trigger.u_adp == pytest.approx(steady + (u_at_event - steady) * math.exp(-nu * DT), rel=1e-12)
+
+
+def test_triggers_are_evaluated_only_at_their_samples():
+    """sample_period 0.1 s on a 0.02 s step: events only at multiples of 0.1 s, at most one per sample."""
+    condition = EventCondition(ZeroOrderHold(), UNIT, min_inter_event_s=0.1, sample_period_s=0.1)
+    gate = BroadcastGate("uav1", StaticTrigger(condition, threshold=1e-6))
+    fired = [k for k in range(100) if gate.maybe_broadcast(k * DT, np.array([k * 1.0, 0.0, 0.0]), np.zeros(3)) is not None]
+    assert fired == list(range(0, 100, 5))
+
+
+def test_the_literal_disturbance_term_fires_at_every_sample_and_the_increment_only_when_w_hat_moves():
+    """½‖ŵ‖² with ŵ = 3 m/s² is 4.5, above any threshold the state terms meet: every sample fires.
+    ½‖ŵ − ŵ(t_k)‖² is 0 after every event: with ŵ constant, no event after the first."""
+    w_hat = np.array([3.0, 0.0, 0.0])
+    for term, expected in (("literal", list(range(0, 100, 5))), ("increment", [0])):
+        condition = EventCondition(ZeroOrderHold(), UNIT, 0.1, 0.1, disturbance_term=term)
+        gate = BroadcastGate("uav1", DynamicTrigger(condition, nu_per_s=2.0, j_gain=0.2, initial=0.1))
+        fired = [k for k in range(100) if gate.maybe_broadcast(k * DT, np.zeros(3), np.zeros(3), disturbance_mps2=w_hat) is not None]
+        assert fired == expected, term
+
+
+def test_watching_the_tracking_error_ignores_a_moving_reference_correction():
+    """An aircraft that follows its corrected reference exactly: its position drifts from what the
+    receivers estimate (its p_d plus the held offset) by the correction's change, its tracking
+    error does not. Watching the estimate fires; watching the tracking error does not."""
+    from types import SimpleNamespace
+
+    from event_comm import Correction, ReferenceOffset
+
+    class Straight:  # p_d = (200 t, 0, 0)
+        def sample(self, t):
+            return SimpleNamespace(position_m=np.array([200.0 * t, 0.0, 0.0]), velocity_mps=np.array([200.0, 0.0, 0.0]))
+
+    reference = Straight()
+    counts = {}
+    for watch in ("estimate", "tracking_error"):
+        condition = EventCondition(ReferenceOffset(reference), UNIT, 0.0, watch=watch)
+        gate = BroadcastGate("uav1", StaticTrigger(condition, threshold=0.01))
+        events = 0
+        for k in range(100):
+            t = k * DT
+            offset = np.array([0.0, 5.0 * t, 0.0])  # the corrected reference slides 5 m/s sideways
+            position = reference.sample(t).position_m + offset
+            correction = Correction(offset, np.array([0.0, 5.0, 0.0]))
+            events += gate.maybe_broadcast(t, position, np.array([200.0, 5.0, 0.0]), correction) is not None
+        counts[watch] = events
+    assert counts["tracking_error"] == 1 and counts["estimate"] > 10, counts

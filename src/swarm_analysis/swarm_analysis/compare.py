@@ -16,6 +16,7 @@ import json
 from dataclasses import dataclass, field
 from typing import Optional
 
+from .paper_tables import format_table3, table3_rows
 from .report import AVOIDANCE_NAMES, avoidance_columns, wants_avoidance_table
 from .results import AircraftStats, RunStats, finite_or_none, run_stats
 from .tables import Column, render
@@ -72,7 +73,8 @@ class Comparison:
 
     def to_jsonable(self) -> dict:
         rows = [{**{k: v for k, v in dataclasses.asdict(r).items() if k != "stats"}, **dataclasses.asdict(r.stats)} for r in self.rows]
-        return finite_or_none({"baseline": self.baseline, "rows": rows, "verdict": [dataclasses.asdict(v) for v in self.verdicts]})
+        return finite_or_none({"baseline": self.baseline, "rows": rows, "verdict": [dataclasses.asdict(v) for v in self.verdicts],
+                               "paper001_table3": [dataclasses.asdict(r) for r in table3_rows(self.runs)]})
 
     def to_json(self) -> str:
         return json.dumps(self.to_jsonable(), indent=2, allow_nan=False)
@@ -180,6 +182,9 @@ def format_comparison(c: Comparison) -> str:
                   *render(AVOIDANCE_COLUMNS, [(r, r.stats) for r in c.rows])]
     for v in c.verdicts:
         lines += ["", *format_verdict(v)]
+    table3 = table3_rows(c.runs)
+    if table3:
+        lines += ["", *format_table3(table3)]
     return "\n".join(lines)
 
 

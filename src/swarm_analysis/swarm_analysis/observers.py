@@ -5,8 +5,8 @@ No DDS and no recording: the scenario runs in the in-process runner's loop
 (`uav_sim_node.runner.InProcessSwarm`), and a hook reads every aircraft's observer against the
 truth once all plants are at t_k and before anyone decides step k. The errors need the truth,
 which only the simulation has: the true position and velocity of the plant and its disturbance
-w = d(t) (the point-mass plant's unknown acceleration is exactly the scenario's disturbance:
-eq. 3 with E known).
+w (the point-mass plant's `unknown_acceleration`: the scenario's disturbance d(t) and, with a
+`drag_model_error`, the drag the model does not know of).
 
 Index convention: `decide(k)` steps the observer from the measurement at t_k to its estimate for
 t_{k+1}. So after the plants advanced to t_k and before step k's decisions the observer holds its
@@ -64,7 +64,8 @@ class ObserverErrors:
     def advanced(self, k: int, swarm: InProcessSwarm) -> None:
         for i, agent in enumerate(swarm.agents):
             kin = agent.kinematics()
-            e = agent.guidance.observer.estimation_errors(kin.position_m, kin.velocity_mps, agent.plant.disturbance(agent.time_of(k)))
+            e = agent.guidance.observer.estimation_errors(kin.position_m, kin.velocity_mps,
+                                                          agent.plant.unknown_acceleration(agent.state, agent.time_of(k)))
             self.errors[i, k] = (e.position_m, e.velocity_mps, e.disturbance_mps2)
 
     def published(self, k: int, t_ns: int, messages) -> None:

@@ -40,11 +40,13 @@ class PointMassModel(Config):
     min_load_factor: float = Field(0.0, le=0.0, description="most negative lift over weight (g; 0: lift never pulls down)")
     max_bank_deg: float = Field(gt=0.0, le=90.0, description="bank limit (deg)")
     min_airspeed_mps: float = Field(gt=0.0, description="below it the command is full thrust (m/s)")
+    drag_model_error: float = Field(0.0, gt=-1.0, description="the real drag is (1 + this) times the modelled one: an "
+                                                              "unmodelled, state-dependent (∝ V²) deceleration")
 
     def plant(self, mass_kg: float, disturbance: Disturbance) -> PointMassPlant:
         limits = PointMassLimits(self.max_thrust_n, self.max_load_factor, math.radians(self.max_bank_deg), self.min_airspeed_mps,
                                  self.min_load_factor)
-        return PointMassPlant(mass_kg, limits, self.drag_area_m2, disturbance=disturbance)
+        return PointMassPlant(mass_kg, limits, self.drag_area_m2, disturbance=disturbance, drag_error_fraction=self.drag_model_error)
 
 
 class KinematicModel(Config):

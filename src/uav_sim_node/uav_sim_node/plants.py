@@ -88,6 +88,11 @@ class PointMassPlant:
     eq. (3) (v' = B u − E + d), projected onto the wind axes so that (1) and (3) stay one model.
     Drag D = ½ ρ V² S C_D enters only through the thrust limit, since the input is T − D.
     Bank is an input, not a state, so `kinematics` reports roll 0.
+
+    `drag_error_fraction` ε makes the aircraft's real drag (1 + ε) D while everything it computes
+    (the input u₁ = T − D, the known acceleration of eq. 3) uses D: an unmodelled deceleration
+    ε D(V)/m along the velocity, which depends on the state (∝ V²), unlike d(t).
+    `unknown_acceleration` is the whole of what eq. 3's model does not know: d(t) and that term.
     """
 
     mass_kg: float
@@ -95,11 +100,22 @@ class PointMassPlant:
     drag_area_m2: float = 0.5  # S·C_D
     air_density_kgpm3: float = 1.225
     disturbance: Disturbance = no_disturbance
+    drag_error_fraction: float = 0.0
     state_names: tuple[str, ...] = ("airspeed", "flight_path", "yaw", "x", "y", "z")
 
     def initial_state(self, position_m, airspeed_mps, yaw_rad, flight_path_rad=0.0) -> np.ndarray:
         x, y, z = position_m
         return np.array([airspeed_mps, flight_path_rad, yaw_rad, x, y, z], dtype=float)
+
+    def unmodelled_drag_mps2(self, airspeed_mps: float) -> float:
+        """ε D(V)/m: the deceleration the model does not know of (m/s²)."""
+        return self.drag_error_fraction * self.drag_n(airspeed_mps) / self.mass_kg
+
+    def unknown_acceleration(self, state: np.ndarray, t: float) -> np.ndarray:
+        """w = d(t) − ε D(V)/m ê_v (m/s², ENU): what v' has beyond B u − E (the observer's target)."""
+        gamma, yaw = state[1], state[2]
+        along = np.array([math.cos(gamma) * math.cos(yaw), math.cos(gamma) * math.sin(yaw), math.sin(gamma)])
+        return self.disturbance(t) - self.unmodelled_drag_mps2(state[0]) * along
 
     def drag_n(self, airspeed_mps: float) -> float:
         return 0.5 * self.air_density_kgpm3 * airspeed_mps**2 * self.drag_area_m2
@@ -123,8 +139,8 @@ class PointMassPlant:
         return self.input_matrix(state[1], state[2]) @ np.asarray(command, float) / self.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
 
     def acceleration(self, state: np.ndarray, command: np.ndarray, t: float) -> np.ndarray:
-        """v' = B_i u_i − E_i + d_i(t), eq. (3): the ENU acceleration eq. (1) produces."""
-        return self.known_acceleration(state, command) + self.disturbance(t)
+        """v' = B_i u_i − E_i + w, eq. (3): the ENU acceleration eq. (1) produces."""
+        return self.known_acceleration(state, command) + self.unknown_acceleration(state, t)
 
     def forces(self, state: np.ndarray, command: np.ndarray) -> tuple[float, float, float]:
         """(thrust T in N, lift L in N, bank φ in rad) behind u = [T − D, L cos φ, L sin φ], with
@@ -143,6 +159,8 @@ class PointMassPlant:
         thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
         d_along, d_up, d_side = self.input_matrix(gamma, yaw).T @ self.disturbance(t)
         m, g = self.mass_kg, GRAVITY_MPS2
+        if self.drag_error_fraction:
+            d_along = d_along - self.unmodelled_drag_mps2(airspeed)
         return np.array([
             thrust_minus_drag / m - g * math.sin(gamma) + d_along,
             (lift_cos_bank - m * g * math.cos(gamma)) / (m * airspeed) + d_up / airspeed,
