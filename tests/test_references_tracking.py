@@ -26,6 +26,10 @@ orbits = st.builds(
 times = st.floats(0.0, 1000.0)
 
 
+def NO_BROADCAST(_correction, _disturbance) -> bool:  # noqa: N802 - the gate's decision, never to send
+    return False
+
+
 # ============================================================================ OrbitReference
 
 @SETTINGS
@@ -153,7 +157,7 @@ def test_tracker_law_closed_form_with_neighbours():
     v = np.array([38.0, 1.0, 0.5])
     p_a = ref_a.sample(t).position_m + np.array([1.0, -2.0, 0.0])
     p_b = ref_b.sample(t).position_m + np.array([0.0, 3.0, 1.0])
-    out = tracker.command(t, np.concatenate([p, v]), [Estimate("a", p_a), Estimate("b", p_b)])
+    out = tracker.command(t, np.concatenate([p, v]), [Estimate("a", p_a), Estimate("b", p_b)], NO_BROADCAST)
     delta = p - np.array([120.0, 0.0, 100.0])
     coupling = 2.0 * (delta - np.array([1.0, -2.0, 0.0])) + 0.5 * (delta - np.array([0.0, 3.0, 1.0]))
     v_des = np.array([40.0, 0.0, 0.0]) - 0.25 * delta - 0.1 * coupling
@@ -167,11 +171,11 @@ def test_tracker_saturates_the_correction_and_adds_reference_acceleration():
     tracker = ReferenceTracker(EchoPlant(), ref, {}, {}, gains)
     s = ref.sample(0.0)
     p = s.position_m + np.array([0.0, 0.0, 200.0])  # 200 m high: −k_p δ = −50 m/s, saturated to −12
-    out = tracker.command(0.0, np.concatenate([p, s.velocity_mps]), [])
+    out = tracker.command(0.0, np.concatenate([p, s.velocity_mps]), [], NO_BROADCAST)
     np.testing.assert_allclose(out[:3], s.velocity_mps + np.array([0.0, 0.0, -12.0]), atol=1e-12)
     np.testing.assert_allclose(out[3:], s.acceleration_mps2 + 2.0 * np.array([0.0, 0.0, -12.0]), atol=1e-12)
     # on the reference: pure feed-forward
-    out = tracker.command(0.0, np.concatenate([s.position_m, s.velocity_mps]), [])
+    out = tracker.command(0.0, np.concatenate([s.position_m, s.velocity_mps]), [], NO_BROADCAST)
     np.testing.assert_allclose(out, np.concatenate([s.velocity_mps, s.acceleration_mps2]), atol=1e-12)
 
 
@@ -182,8 +186,8 @@ def test_tracker_neighbour_at_the_same_deviation_adds_no_coupling():
     tracker = ReferenceTracker(EchoPlant(), ref, {"n": ref_n}, {"n": 1.0}, gains)
     offset = np.array([3.0, -4.0, 2.0])
     state = np.concatenate([ref.sample(1.0).position_m + offset, [30.0, 0.0, 0.0]])
-    with_n = tracker.command(1.0, state, [Estimate("n", ref_n.sample(1.0).position_m + offset)])
-    without = tracker.command(1.0, state, [])
+    with_n = tracker.command(1.0, state, [Estimate("n", ref_n.sample(1.0).position_m + offset)], NO_BROADCAST)
+    without = tracker.command(1.0, state, [], NO_BROADCAST)
     np.testing.assert_allclose(with_n, without, atol=1e-12)
 
 
@@ -207,7 +211,7 @@ def fly_tracker(plant, offset, seconds=60.0, dt=0.02):
     for k in range(int(round(seconds / dt)) + 1):
         t = k * dt
         errors.append(float(np.linalg.norm(plant.kinematics(state).position_m - ref.sample(t).position_m)))
-        state = plant.step(state, tracker.command(t, state, []), t, dt)
+        state = plant.step(state, tracker.command(t, state, [], NO_BROADCAST), t, dt)
     return np.array(errors)
 
 

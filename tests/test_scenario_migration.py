@@ -7,7 +7,10 @@ a 10 s in-process run of it records bit for bit the same states, commands and br
 a SHA-256 over each message's log time, stamp, frame ids and every float's bits: not over the CDR
 bytes, whose alignment padding rclpy's serialiser leaves uninitialised). What changed on purpose is listed in NOT_CARRIED: `seed`
 (never read: gone until something random uses it). A change that means to change a shipped
-scenario's numbers must rewrite this reference and say so.
+scenario's numbers must rewrite this reference and say so, or list the file in CHANGED_SINCE:
+paper001_formation.yaml changed in the safety issue (every aircraft pinned for Theorem 3, the APF
+gain, eq. 26's ŵ term, the dynamic trigger's reset, neighbours' errors against their corrected
+references); its first-layout copy still resolves to the recorded numbers.
 """
 from __future__ import annotations
 
@@ -27,6 +30,10 @@ from uav_sim_node.scenario import load
 
 GOLDEN = json.loads((REPO / "tests" / "data" / "pre_restructure_golden.json").read_text())
 NOT_CARRIED = {"seed"}
+CHANGED_SINCE = {"paper001_formation"}
+UNCHANGED = sorted(set(GOLDEN) - CHANGED_SINCE)
+LATER_FIELDS = {"drag_model_error": 0.0, "sampled_errors": False, "sample_steps": 1, "watch": "estimate", "disturbance_term": "none"}
+"""Fields added after the reference was written, with the defaults that keep the old numbers."""
 
 
 def plain(value):
@@ -41,7 +48,7 @@ def plain(value):
 
 def model_view(spec) -> dict:
     m = spec.model
-    fields = m.model_dump(exclude={"kind"})
+    fields = {k: v for k, v in m.model_dump(exclude={"kind"}).items() if k not in LATER_FIELDS or v != LATER_FIELDS[k]}
     return {"kind": m.kind, "name": spec.model_name, "params": {k: float(v) for k, v in fields.items()}}
 
 
@@ -65,7 +72,7 @@ def formation_view(f) -> dict:
 
 
 def guidance_view(g) -> dict:
-    out = g.model_dump()
+    out = {k: v for k, v in g.model_dump().items() if k not in LATER_FIELDS or v != LATER_FIELDS[k]}
     if "observer" in out and out["observer"]["type"] == "none":
         out["observer"] = {"type": "none"}
     return out
@@ -82,7 +89,7 @@ def disturbance_view(d) -> dict:
 def legacy_view(scenario) -> dict:
     """The resolved scenario in the pre-restructure `Scenario` shape."""
     c = scenario.communication
-    trigger = c.trigger.parameters().model_dump()
+    trigger = {k: v for k, v in c.trigger.parameters().model_dump().items() if k not in LATER_FIELDS or v != LATER_FIELDS[k]}
     if c.policy == "periodic":
         trigger = {"period_s": trigger["period_steps"] * scenario.step_s}
     return plain({
@@ -110,13 +117,13 @@ def message_numbers(type_name: str, data: bytes) -> tuple[tuple, tuple]:
     return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id), (msg.vector.x, msg.vector.y, msg.vector.z)
 
 
-@pytest.mark.parametrize("name", sorted(GOLDEN))
+@pytest.mark.parametrize("name", UNCHANGED)
 def test_shipped_scenario_resolves_to_the_same_numbers(name):
     before = {k: v for k, v in GOLDEN[name]["resolved"].items() if k not in NOT_CARRIED}
     assert legacy_view(load(REPO / "ros_ws" / "config" / f"{name}.yaml")) == before
 
 
-@pytest.mark.parametrize("name", sorted(GOLDEN))
+@pytest.mark.parametrize("name", UNCHANGED)
 def test_ten_seconds_of_each_shipped_scenario_record_the_same_bytes(name, tmp_path):
     run = run_inprocess(load(REPO / "ros_ws" / "config" / f"{name}.yaml", duration_s=10.0), tmp_path / "run")
     digests, counts = {}, {}

@@ -72,7 +72,7 @@ def test_paper_file_formation_obstacle_and_sections():
     assert (c.policy, c.estimator) == ("dynamic", "reference_offset")
     dynamic = c.trigger.parameters()
     assert (dynamic.nu_per_s, dynamic.j_gain) == (2.0, 0.2)  # ν, J_i of Table 2
-    assert c.pinning == {"uav1": 1.0, "uav2": 0.0, "uav3": 0.0, "uav4": 0.0}
+    assert c.pinning == {a: 1.0 for a in IDS}  # every aircraft pinned: Theorem 3 holds (see the file's header)
     # the directed ring with two in-neighbours: uavK hears uav(K−1) and uav(K−2), cyclically
     assert {r: {s for s, _ in e} for r, e in c.in_edges.items()} == {
         "uav1": {"uav4", "uav3"}, "uav2": {"uav1", "uav4"}, "uav3": {"uav2", "uav1"}, "uav4": {"uav3", "uav2"}}

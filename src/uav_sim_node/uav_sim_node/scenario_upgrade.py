@@ -6,7 +6,8 @@ parameters) became one `communication.trigger` section with a `policy`, the peri
 seconds became `period_steps`, the estimator `propagate` became `constant_velocity`;
 `collision_avoidance` grouped its flat keys (margins, reference limits, per-method parameters);
 the disturbance phases went from radians to degrees; `seed` (never read) went, and the safety
-distance is derived where `collision_avoidance` defines it.
+distance is derived where `collision_avoidance` defines it. The event triggers of that layout had
+no ŵ term (now `disturbance_term`, by default the increment): upgraded, they keep none.
 """
 from __future__ import annotations
 
@@ -37,6 +38,9 @@ def upgrade(raw: dict) -> dict:
     periodic = trigger.get("periodic")
     if isinstance(periodic, dict) and "period_s" in periodic:
         trigger["periodic"] = {"period_steps": round(periodic["period_s"] / step_s)}
+    for policy in ("static", "dynamic"):
+        if isinstance(trigger.get(policy), dict):
+            trigger[policy].setdefault("disturbance_term", "none")
     communication["trigger"] = trigger
     if communication.get("estimate") == "propagate":
         communication["estimate"] = "constant_velocity"
