@@ -57,6 +57,25 @@ Interpretations of the OCR (paper 000, §2):
   an aircraft that is overtaking in some active pair and overtaken in none flies v_max, the
   converse v_min, and one that is both keeps v_VF.
 
+How close a pair can come (APFfCM, one active pair per aircraft). Write ĝ = (q_i − q_{i+1})/d and
+r(d) = |∇U| = k_r (1/d − 1/d_o)/d². The overtaking aircraft's field is η v_VF,i u_i + r Rĝ with Rĝ ⊥ ĝ,
+so flying it, |ĝ·q̇_i| ≤ V_i η v_VF,i/(r − η v_VF,i); the overtaken one's is η v_VF,j u_j − r ĝ, so
+−ĝ·q̇_{i+1} ≥ V_{i+1} (r − η v_VF,j)/(r + η v_VF,j). With x = r/(η v_max) (v_VF ≤ v_max) and the flown
+speeds in [v_min, v_max]:
+
+    ḋ ≥ −v_max/(x − 1) + v_min (x − 1)/(x + 1) > 0   for x > x*,  v_min (x* − 1)² = v_max (x* + 1),
+
+so on paper 000's model (1), where the course is the commanded one, a pair in Condition 1
+cannot close inside the dominance distance d_x, r(d_x) = x* η v_max (`dominance_distance_m`).
+In Condition 2 with d ≤ d_o the pair has T_prod ≥ T_tresh, and since T_prod is twice the area of
+the triangle (centre, q_i, q_{i+1}) = d·h with h ≤ min(|d_i|, |d_{i+1}|), d ≥ T_tresh/R (R the
+largest distance from the centre flown): that branch needs no dynamics. A course hold that lags
+the command (first order, τ_χ) is, to first order, a delay by τ_χ (the mean of its impulse
+response), over which a pair closes by at most 2 v_max τ_χ. Hence the floor claimed for such a
+plant (`separation_floor_m`; an estimate for the lag, a proof for model (1)):
+
+    d ≥ min(d_x − 2 v_max τ_χ, T_tresh/R).
+
 Standard APF (Fig. 1, the baseline of Table 1): the paper's first modification only (path
 following in place of an attractive potential). Both aircraft of a pair turn with the rotated
 repulsion R(λ)(−∇U) + η f^VF whenever d ≤ d_o, with no T_prod test; the overtaken one therefore
@@ -162,6 +181,32 @@ class AvoidanceCommand:
     @property
     def active(self) -> bool:
         return any(p.active for p in self.pairs)
+
+
+def dominance_ratio(params: CircularAvoidanceParams) -> float:
+    """x* > 1 with v_min (x* − 1)² = v_max (x* + 1): the ratio r/(η v_max) above which a pair
+    flying the APFfCM fields separates (module docstring)."""
+    v_min, v_max = params.min_airspeed_mps, params.max_airspeed_mps
+    b = 2.0 * v_min + v_max
+    return (b + math.sqrt(b * b - 4.0 * v_min * (v_min - v_max))) / (2.0 * v_min)
+
+
+def dominance_distance_m(params: CircularAvoidanceParams) -> float:
+    """d_x with k_r (1/d_x − 1/d_o)/d_x² = x* η v_max: inside it a pair in Condition 1 that flies
+    its commanded courses cannot close (module docstring). The real root of the cubic
+    c d³ + (k_r/d_o) d − k_r = 0, c = x* η v_max: its left side increases with d from −k_r at 0
+    to c d_o³ at d_o, so there is one, in (0, d_o)."""
+    c = dominance_ratio(params) * params.path_weight * params.max_airspeed_mps
+    k, d_o = params.repulsion_gain_m4ps, params.danger_radius_m
+    roots = np.roots([c, 0.0, k / d_o, -k])
+    return float(roots[np.argmin(np.abs(roots.imag))].real)
+
+
+def separation_floor_m(params: CircularAvoidanceParams, course_time_constant_s: float, max_radius_m: float) -> float:
+    """min(d_x − 2 v_max τ_χ, T_tresh/R): the closest APFfCM lets a pair come on a plant whose
+    course hold lags by τ_χ, with the aircraft within R of the orbit's centre (module docstring)."""
+    lag_m = 2.0 * params.max_airspeed_mps * course_time_constant_s
+    return min(dominance_distance_m(params) - lag_m, params.overtake_threshold_m2 / max_radius_m)
 
 
 class RotationalAvoidance(ABC):

@@ -30,8 +30,14 @@ ORBIT = Orbit((0.0, 0.0, 100.0), 150.0, -1)
 IDS = ("uav1", "uav2", "uav3", "uav4")
 TARGET_PHASES_RAD = {a: -k * math.pi / 2.0 for k, a in enumerate(IDS)}
 """uav1 leads, then uav2, uav3, uav4, each 90° behind the one before it."""
-SPACING = PhaseSpacing(NOMINAL_AIRSPEED_MPS, 0.02, ORBIT.radius_m, MIN_AIRSPEED_MPS, MAX_AIRSPEED_MPS)
+PHASE_GAIN_PER_S = 0.04
+"""k_θ: 6 m/s of speed per radian of mean phase error, saturating beyond 0.58 rad; four aircraft
+hearing each other close their relative errors at (4/3) k_θ = 0.053/s (the complete graph's
+Laplacian over 3 neighbours)."""
+SPACING = PhaseSpacing(NOMINAL_AIRSPEED_MPS, PHASE_GAIN_PER_S, ORBIT.radius_m, MIN_AIRSPEED_MPS, MAX_AIRSPEED_MPS)
 GAINS = VectorFieldGains(orbit_gain=2.0)
+"""k_orbit = 2: ζ = 1/(2√(k V τ/ρ)) ≥ 1.05 up to v_max (path_following), the course command's
+zero-order-hold offset V dt/(2k) ≤ 0.21 m at dt = 0.05 s."""
 DANGER_RADIUS_M = 100.0
 OVERTAKE_THRESHOLD_M2 = 5.0e3
 REPULSION_GAIN_M4PS, PATH_WEIGHT = 5.0e6, 0.5
