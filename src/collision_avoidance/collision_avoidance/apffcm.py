@@ -35,7 +35,8 @@ Interpretations of the OCR (paper 000, §2):
   column vector [E, N]. The product is printed as −∇U R(λ) (a row vector times R, which would
   rotate the other way); the expanded Sub-algorithm 2 for the clockwise case fixes the sense:
   v_E = η sin χ_c − K (p_i^N − p_{i+1}^N), v_N = η cos χ_c + K (p_i^E − p_{i+1}^E), K = k_r(1/d −
-  1/d_o)/d³ (the OCR prints both superscripts as "c"; read N then E), which is R(1) applied to
+  1/d_o)/d³ (the OCR prints both superscripts as "c"; read N then E; the paper's η is our η v_VF,
+  see below), which is R(1) applied to
   the column vector −∇U = K (q_i − q_{i+1}). It sends i round the inside of the orbit, as the text
   says it should. Here the rotation is +90° for a clockwise formation and −90° for a
   counter-clockwise one (λ = −s).
@@ -79,8 +80,9 @@ plant (`separation_floor_m`; an estimate for the lag, a proof for model (1)):
 Standard APF (Fig. 1, the baseline of Table 1): the paper's first modification only (path
 following in place of an attractive potential). Both aircraft of a pair turn with the rotated
 repulsion R(λ)(−∇U) + η f^VF whenever d ≤ d_o, with no T_prod test; the overtaken one therefore
-circles its pursuer, which in the paper is the full turn-around. Its speed defaults to v_VF
-(the speed sub-algorithm is APFfCM's own); any rule above can be chosen.
+circles its pursuer, which in the paper is the full turn-around. The paper does not say how
+its speed is commanded; we compare it flying v_VF (`speed_rule="path_following"`: the speed
+sub-algorithm is one of APFfCM's parts) and, for reference, with (6).
 """
 from __future__ import annotations
 
@@ -121,15 +123,16 @@ def rotated_quarter(vector_en, sense: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CircularAvoidanceParams:
-    """d_o (m), T_tresh (m²), k_r (m⁴/s), η (dimensionless), [v_min, v_max] (m/s) and the speed rule
-    of paper 000 §2 (module docstring). Paper 000 §3: d_o = 100 m, T_tresh = 5·10³."""
+    """k_r (m⁴/s), η (dimensionless), [v_min, v_max] (m/s), d_o (m), T_tresh (m²) and the speed rule of
+    paper 000 §2 (module docstring); d_o = 100 m and T_tresh = 5·10³ are the paper's (§3). The
+    course depends on k_r/η alone (atan2 is scale-free); speed rule (5) also on k_r and η apart."""
 
     repulsion_gain_m4ps: float
+    path_weight: float
     min_airspeed_mps: float
     max_airspeed_mps: float
     danger_radius_m: float = 100.0
     overtake_threshold_m2: float = 5.0e3
-    path_weight: float = 1.0
     speed_rule: SpeedRule = "switched"
 
     def __post_init__(self):
@@ -280,8 +283,7 @@ class Apffcm(RotationalAvoidance):
 
 class StandardApf(RotationalAvoidance):
     """The baseline of paper 000's Fig. 1 and Table 1: rotated repulsion on both aircraft of every
-    pair within d_o, no T_prod test (module docstring). Give it `speed_rule="path_following"` for
-    the paper's comparison."""
+    pair within d_o, no T_prod test (module docstring)."""
 
     def is_active(self, distance_m: float, ordering_m2: float) -> bool:
         return distance_m <= self.params.danger_radius_m

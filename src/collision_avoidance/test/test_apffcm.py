@@ -157,7 +157,7 @@ def test_the_standard_apf_rotates_both_and_ignores_t_prod():
 # ----------------------------------------------------------------------------- speed rules
 
 def rule(name: str) -> CircularAvoidanceParams:
-    return CircularAvoidanceParams(PARAMS.repulsion_gain_m4ps, V_MIN, V_MAX, path_weight=PARAMS.path_weight, speed_rule=name)
+    return CircularAvoidanceParams(PARAMS.repulsion_gain_m4ps, PARAMS.path_weight, V_MIN, V_MAX, speed_rule=name)
 
 
 def test_speed_rule_6_switches_to_the_limits_under_condition_1():
@@ -219,6 +219,6 @@ def test_inside_the_dominance_distance_a_pair_flying_its_commands_separates(frac
     ({"speed_rule": "fast"}, "speed_rule = 'fast'"),
 ])
 def test_bad_parameters_are_named(kwargs, message):
-    base = {"repulsion_gain_m4ps": 1e6, "min_airspeed_mps": V_MIN, "max_airspeed_mps": V_MAX}
+    base = {"repulsion_gain_m4ps": 1e6, "path_weight": 0.5, "min_airspeed_mps": V_MIN, "max_airspeed_mps": V_MAX}
     with pytest.raises(ValueError, match=message):
         CircularAvoidanceParams(**{**base, **kwargs})

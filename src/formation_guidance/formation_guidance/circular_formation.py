@@ -1,7 +1,7 @@
 """Paper 000's onboard guidance of one aircraft of a circular formation, behind the project's
 guidance call `command(t, state, neighbours, broadcast)`:
 
-    position → orbit vector field (B&M eq. 10.13)                  → χ_c^VF, φ_ff
+    position → orbit vector field (B&M ch. 10)                       → χ_c^VF, φ_ff
     own and neighbours' phases → phase spacing (`phase_spacing`)    → v_VF
     (χ_c^VF, v_VF), neighbours → avoidance (none | APFfCM | standard APF, `collision_avoidance.apffcm`)
                                                                     → (χ_c, v_c)
@@ -50,7 +50,9 @@ class Orbit:
 
 @dataclass(frozen=True)
 class CircularStep:
-    """What the guidance decided at one step, for diagnostics and metrics."""
+    """What the guidance decided at one step, for diagnostics and metrics: the orbit field's course
+    and the phase-spacing speed, the course and speed asked of the plant (before the plant's own
+    leads) and the phase error; the avoidance's answer when there is an avoidance."""
 
     path_course_rad: float
     path_airspeed_mps: float
@@ -106,13 +108,18 @@ class CircularFormationGuidance:
     def _phase(self, position_m) -> float:
         return phase_angle_rad(position_m, self.orbit.centre_m, self.orbit.direction)
 
+    def _target(self, aircraft_id: str) -> float:
+        if aircraft_id not in self.target_phases_rad:
+            raise ValueError(f"neighbour {aircraft_id!r}: expected one of the formation's aircraft {sorted(self.target_phases_rad)}")
+        return self.target_phases_rad[aircraft_id]
+
     def _neighbour_phases(self, neighbours: Sequence) -> list[tuple[float, float]]:
-        own_target = self.target_phases_rad[self.aircraft_id]
-        return [(self._phase(n.position_m), self.target_phases_rad[n.sender] - own_target) for n in neighbours]
+        own_target = self._target(self.aircraft_id)
+        return [(self._phase(n.position_m), self._target(n.sender) - own_target) for n in neighbours]
 
     def _intruders(self, neighbours: Sequence) -> list[Intruder]:
-        own_target = self.target_phases_rad[self.aircraft_id]
-        return [Intruder(n.sender, n.position_m, required_ahead(own_target, self.target_phases_rad[n.sender])) for n in neighbours]
+        own_target = self._target(self.aircraft_id)
+        return [Intruder(n.sender, n.position_m, required_ahead(own_target, self._target(n.sender))) for n in neighbours]
 
     def diagnostics(self) -> dict[str, object]:
         """Commands, phase error and the avoidance's pairs for /uavK/diagnostics."""

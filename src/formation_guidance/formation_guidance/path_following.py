@@ -5,7 +5,7 @@ The plants (`kinematic`, `six_dof`) fly a command triple (χ_c course from north
 V_c airspeed; h_c altitude). The fields here give χ_c and h_c as functions of the position; the
 airspeed is the caller's. ENU world frame (x east, y north, z up).
 
-Straight line (B&M eq. 10.8), origin r, unit direction q, χ_q = atan2(q_E, q_N):
+Straight line (B&M ch. 10), origin r, unit direction q, χ_q = atan2(q_E, q_N):
 
     e_py = −sin χ_q (p_N − r_N) + cos χ_q (p_E − r_E)      cross-track error, > 0 right of the line
     χ_c  = χ_q − χ_∞ (2/π) arctan(k_path e_py)
@@ -13,7 +13,7 @@ Straight line (B&M eq. 10.8), origin r, unit direction q, χ_q = atan2(q_E, q_N)
 
 (B&M take s unsigned, |s|; signed, h_c stays the line's altitude also before its origin.)
 
-Orbit (B&M eq. 10.13), centre c, radius ρ, φ = atan2(p_E − c_E, p_N − c_N):
+Orbit (B&M ch. 10), centre c, radius ρ, φ = atan2(p_E − c_E, p_N − c_N):
 
     χ_c  = φ + λ (π/2 + arctan(k_orbit (d − ρ)/ρ)),   d = |p − c|_h
     φ_ff = λ arctan(V²/(g ρ))                           roll feed-forward of the steady turn
@@ -25,7 +25,7 @@ coordinated turn it stands for, χ̇_ff = g tan φ_ff / V = λ V/ρ, which the p
 turns into its own lead (the first-order course hold of `KinematicPlant` leads by τ_χ χ̇; the
 type-2 course loop of the 6-DOF autopilot needs none).
 
-The plants wrap χ_c − χ into (−π, π], so B&M's unwrapping of χ_q and φ near the current course
+The plants wrap χ_c − χ into [−π, π), so B&M's unwrapping of χ_q and φ near the current course
 (which keeps a non-wrapping autopilot's error in range) changes nothing here and is left out:
 χ_c is a function of the position alone, a true vector field.
 
@@ -80,7 +80,7 @@ def course_of(east: float, north: float) -> float:
 @dataclass(frozen=True)
 class VectorFieldGains:
     """k_path (1/m), χ_∞ (rad, the approach angle far from a line) and k_orbit (dimensionless)
-    of B&M eq. 10.8 and 10.13."""
+    of B&M ch. 10's straight-line and orbit fields."""
 
     line_gain_per_m: float = 0.02
     approach_angle_rad: float = math.pi / 3.0
@@ -91,7 +91,7 @@ class VectorFieldGains:
         positive_finite(self.orbit_gain, "orbit_gain", "a positive gain k_orbit")
         if not 0.0 < self.approach_angle_rad <= math.pi / 2.0:
             raise ValueError(f"approach_angle_rad = {self.approach_angle_rad}: expected χ_∞ in (0, π/2] "
-                             "(B&M: beyond π/2 the field turns away from the line)")
+                             "(B&M: beyond π/2 the aircraft would fly back along the line while closing on it)")
 
     def line_damping_ratio(self, airspeed_mps: float, course_time_constant_s: float) -> float:
         """ζ of the linearised line-following loop (module docstring)."""
@@ -122,7 +122,7 @@ class FieldCommand:
 
 
 def straight_line_command(position_m, origin_m, direction, speed_mps: float, gains: VectorFieldGains) -> FieldCommand:
-    """B&M eq. 10.8 for the line through `origin_m` along unit `direction` (module docstring).
+    """The straight-line field (module docstring) for the line through `origin_m` along unit `direction` (module docstring).
     `speed_mps` is the aircraft's horizontal speed (for the climb-rate feed-forward)."""
     px, py, _ = position_m
     rx, ry, rz = origin_m
@@ -143,13 +143,13 @@ def orbit_roll_feedforward_rad(speed_mps: float, radius_m: float, direction: int
 
 
 def coordinated_turn_rate_radps(roll_rad: float, speed_mps: float) -> float:
-    """χ̇ = g tan φ / V (B&M eq. 9.14 without wind): the course rate a coordinated bank gives."""
+    """χ̇ = g tan φ / V (B&M ch. 9, coordinated turn, no wind): the course rate a coordinated bank gives."""
     return GRAVITY_MPS2 * math.tan(roll_rad) / speed_mps
 
 
 def orbit_command(position_m, centre_m, radius_m: float, direction: int, altitude_m: float, speed_mps: float,
                   gains: VectorFieldGains) -> FieldCommand:
-    """B&M eq. 10.13 for the orbit of `radius_m` about `centre_m` (horizontal components),
+    """The orbit field (module docstring) for the orbit of `radius_m` about `centre_m` (horizontal components),
     `direction` +1 counter-clockwise, at `altitude_m`; the feed-forward at `speed_mps`."""
     dx, dy = position_m[0] - centre_m[0], position_m[1] - centre_m[1]
     distance = math.hypot(dx, dy)

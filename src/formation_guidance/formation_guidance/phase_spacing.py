@@ -1,17 +1,20 @@
-"""Phase spacing on a circular orbit and the formation's ordering rule (paper 000 §2, its
-refs [25, 26]: the circular formation control its APFfCM runs on).
+"""Phase spacing on a circular orbit and the formation's ordering rule (paper 000 §2: the
+circular formation control its APFfCM runs on).
 
 Phase θ_k: the polar angle of aircraft k about the orbit's centre, counted in the direction of
 motion (θ = s·atan2(y − c_y, x − c_x), s = +1 counter-clockwise), so that "ahead" is "larger θ".
 
 Ordering rule (paper 000 §2): the central angle between two aircraft is taken ≤ π, so aircraft j
 is ahead of aircraft i by the central angle α_ij = wrap(θ_j − θ_i) ∈ [−π, π) when α_ij > 0;
-equivalently the oriented triple product −s·n·(d_i × d_j) = |d_i||d_j| sin α_ij of
+equivalently the oriented triple product −s·n·(d_i × d_j) = −|d_i||d_j| sin α_ij of
 `collision_avoidance.apffcm.ordering_product` is negative (i behind j). In the target
 formation aircraft k sits at the target phase θ*_k; i is required ahead of j when
 wrap(θ*_i − θ*_j) > 0.
 
-Speed from the phase error (the refs' consensus form, with the paper's bound v ∈ [v_min, v_max]):
+Speed from the phase error. Paper 000 only cites its circular-formation control (refs [25, 26],
+not among the seeds) and uses of it a speed command within [v_min, v_max] that changes the
+aircraft's central angles (§2-3, the "k^vf" of its proof). The law here is our construction of
+that, a consensus on the phase errors, saturated:
 
     e_i = (1/|N_i|) Σ_{j∈N_i} wrap(θ_j − θ_i − (θ*_j − θ*_i))       mean phase error to the neighbours
     v_i = sat(v_0 + k_θ ρ e_i, v_min, v_max)

@@ -47,8 +47,10 @@ as in paper 000's Fig. 1."""
 
 
 def avoidance_params(speed_rule: str = "switched", repulsion_gain_m4ps: float = REPULSION_GAIN_M4PS, path_weight: float = PATH_WEIGHT):
-    return CircularAvoidanceParams(repulsion_gain_m4ps, MIN_AIRSPEED_MPS, MAX_AIRSPEED_MPS, DANGER_RADIUS_M,
-                                   OVERTAKE_THRESHOLD_M2, path_weight, speed_rule)
+    return CircularAvoidanceParams(repulsion_gain_m4ps=repulsion_gain_m4ps, path_weight=path_weight,
+                                   min_airspeed_mps=MIN_AIRSPEED_MPS, max_airspeed_mps=MAX_AIRSPEED_MPS,
+                                   danger_radius_m=DANGER_RADIUS_M, overtake_threshold_m2=OVERTAKE_THRESHOLD_M2,
+                                   speed_rule=speed_rule)
 
 
 def make_avoidance(method: str, params: CircularAvoidanceParams):

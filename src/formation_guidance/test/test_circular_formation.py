@@ -10,12 +10,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from circular_sim import (GAINS, IDS, ORBIT, OVERTAKING_START_PHASES_RAD, SPACING, TARGET_PHASES_RAD, avoidance_params, fly,
+from circular_sim import (DANGER_RADIUS_M, GAINS, IDS, ORBIT, OVERTAKING_START_PHASES_RAD, SPACING, TARGET_PHASES_RAD, avoidance_params, fly,
                           make_avoidance, on_orbit_state)
 from collision_avoidance.apffcm import ordering_product, separation_floor_m
+from event_comm import NO_CORRECTION, NeighbourEstimate
 from formation_guidance.circular_formation import CircularFormationGuidance, Orbit
 from formation_guidance.path_following import orbit_command
 from formation_guidance.phase_spacing import phase_angle_rad
@@ -105,15 +106,33 @@ def test_the_standard_apf_turns_round_where_apffcm_does_not(apffcm_flight, stand
     assert totals["apffcm"][1] < totals["standard_apf"][1]
 
 
+MIN_GAP_RAD = 2.0 * math.asin(DANGER_RADIUS_M / (2.0 * ORBIT.radius_m))
+"""The central angle whose chord is d_o: neighbours on the orbit this far apart start outside each
+other's danger zone (and the others, two gaps apart either way round, further)."""
+
+
+@st.composite
+def placements(draw) -> dict[str, float]:
+    """Four aircraft on the orbit in any order, consecutive ones at least MIN_GAP_RAD apart."""
+    order = draw(st.permutations(IDS))
+    weights = [draw(st.floats(0.0, 1.0)) + 1e-3 for _ in IDS]
+    slack = 2.0 * math.pi - len(IDS) * MIN_GAP_RAD
+    phase = draw(st.floats(-math.pi, math.pi))
+    out = {}
+    for aircraft, weight in zip(order, weights):
+        out[aircraft] = phase
+        phase += MIN_GAP_RAD + slack * weight / sum(weights)
+    return out
+
+
 @settings(max_examples=8, deadline=None)
-@given(st.lists(st.floats(-math.pi, math.pi), min_size=4, max_size=4))
-def test_apffcm_keeps_every_pair_above_the_floor_from_any_placement_on_the_orbit(phases):
-    """Four aircraft anywhere on the orbit, each pair outside the other's danger zone at the start
-    (chord ≥ d_o), all in the same target formation: they re-order with APFfCM and no pair comes
-    closer than the floor. 100 s covers the encounters (the phase errors close at ≥ 0.053/s)."""
-    chord = lambda a, b: 2.0 * ORBIT.radius_m * abs(math.sin((a - b) / 2.0))
-    assume(all(chord(a, b) >= 100.0 for k, a in enumerate(phases) for b in phases[k + 1:]))
-    flight = fly(dict(zip(IDS, phases)), "apffcm", 100.0, STEP_S)
+@given(placements())
+def test_apffcm_keeps_every_pair_above_the_floor_from_any_placement_on_the_orbit(start_phases):
+    """Four aircraft anywhere on the orbit, in any order, each pair outside the other's danger
+    zone at the start, all in the same target formation: they re-order with APFfCM and no pair
+    comes closer than the floor. 100 s covers the encounters (the phase errors close at
+    ≥ 0.053/s)."""
+    flight = fly(start_phases, "apffcm", 100.0, STEP_S)
     assert flight.min_separation_m() >= floor_m(flight)
 
 
@@ -132,6 +151,13 @@ def test_alone_on_the_orbit_the_command_is_the_orbit_field_with_the_plant_lead()
     assert command[0] == pytest.approx(field.course_rad + lead, abs=1e-12)
     assert command[1] == pytest.approx(NOMINAL_AIRSPEED_MPS) and command[2] == pytest.approx(ORBIT.altitude_m)
     assert guidance.diagnostics()["avoiding"] is False
+
+
+def test_a_neighbour_outside_the_formation_is_named():
+    guidance = CircularFormationGuidance(ZAGI_KINEMATIC, "uav1", ORBIT, TARGET_PHASES_RAD, SPACING)
+    stranger = NeighbourEstimate("uav7", np.zeros(3), np.zeros(3), 0.0, NO_CORRECTION)
+    with pytest.raises(ValueError, match="neighbour 'uav7'"):
+        guidance.command(0.0, on_orbit_state(0.0), [stranger], BroadcastCounter())
 
 
 @pytest.mark.parametrize("build, message", [

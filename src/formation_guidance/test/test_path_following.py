@@ -198,18 +198,39 @@ def test_a_dubins_like_path_is_flown_within_the_derived_bound_and_switched_once_
     segments = line_arc_line()
     guidance = PathFollowingGuidance(ZAGI_KINEMATIC, segments, SPEED_MPS, GAINS)
     flight = follow(guidance, ZAGI_KINEMATIC.initial_state([0.0, 0.0, ALTITUDE_M], SPEED_MPS, math.pi / 2.0), 110.0)
-    v, dt, tau = SPEED_MPS, STEP_S, COURSE_TIME_CONSTANT_S
-    zeta = GAINS.orbit_damping_ratio(v, RADIUS_M, tau)
-    bound = v * dt / (2.0 * GAINS.orbit_gain) + (v * dt) ** 2 / (2.0 * RADIUS_M) + v * (v * dt / RADIUS_M) * 2.0 * zeta * tau / math.e
-    assert np.abs(flight["cross_track"]).max() <= bound
+    assert np.abs(flight["cross_track"]).max() <= switching_bound_m(RADIUS_M)
     switches = guidance.manager.switches
     assert [(s.from_index, s.to_index) for s in switches] == [(0, 1), (1, 2)]
     for switch in switches:
         ended = segments[switch.from_index]
         past = float(np.dot(switch.position_m[:2] - ended.end_m[:2], ended.end_tangent[:2]))
-        assert 0.0 <= past <= v * dt * 1.01, "switched at the half-plane, within one step"
+        assert 0.0 <= past <= SPEED_MPS * STEP_S, "switched at the half-plane, within one step"
     assert guidance.manager.finished
     assert flight["segment"][0] == 0 and flight["segment"][-1] == 2
+
+
+def switching_bound_m(radius_m: float) -> float:
+    """The cross-track bound of the test above for arcs of `radius_m` (its docstring)."""
+    v, dt, tau = SPEED_MPS, STEP_S, COURSE_TIME_CONSTANT_S
+    zeta = GAINS.orbit_damping_ratio(v, radius_m, tau)
+    return v * dt / (2.0 * GAINS.orbit_gain) + (v * dt) ** 2 / (2.0 * radius_m) + v * (v * dt / radius_m) * 2.0 * zeta * tau / math.e
+
+
+def test_a_planner_dubins_path_maps_onto_the_segments_field_by_field():
+    """planner.route.Line(start, direction, length) and Arc(centre, radius_m, direction,
+    start_angle_rad, sweep_rad, climb_m) are LineSegment and ArcSegment with the same fields in
+    the same order: an RSR word flown from its start stays within the bound above."""
+    planner = pytest.importorskip("planner")
+    radius = RADIUS_M
+    path = planner.dubins_path((0.0, 0.0, math.pi / 2.0), (600.0, 450.0, 0.0), radius)
+    segments = [LineSegment(p.start, p.direction, p.length) if p.kind == "S" else
+                ArcSegment(p.centre, p.radius_m, p.direction, p.start_angle_rad, p.sweep_rad, p.climb_m) for p in path.segments()]
+    assert path.word == "RSR" and len(segments) == 3
+    guidance = PathFollowingGuidance(ZAGI_KINEMATIC, segments, SPEED_MPS, GAINS)
+    assert GAINS.orbit_damping_ratio(SPEED_MPS, radius, COURSE_TIME_CONSTANT_S) >= 1.0
+    flight = follow(guidance, ZAGI_KINEMATIC.initial_state([0.0, 0.0, 0.0], SPEED_MPS, math.pi / 2.0), path.length_m / SPEED_MPS + 5.0)
+    assert np.abs(flight["cross_track"]).max() <= switching_bound_m(radius)
+    assert [(s.from_index, s.to_index) for s in guidance.manager.switches] == [(0, 1), (1, 2)]
 
 
 def test_without_feedforward_the_orbit_settles_at_the_lag_offset():
