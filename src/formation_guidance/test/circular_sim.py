@@ -23,8 +23,7 @@ from event_comm import NO_CORRECTION, NeighbourEstimate
 from formation_guidance.circular_formation import CircularFormationGuidance, Orbit
 from formation_guidance.path_following import VectorFieldGains
 from formation_guidance.phase_spacing import PhaseSpacing
-from kinematic_zagi import (COURSE_TIME_CONSTANT_S, MAX_AIRSPEED_MPS, MIN_AIRSPEED_MPS, NOMINAL_AIRSPEED_MPS, ZAGI_KINEMATIC,
-                            BroadcastCounter)
+from kinematic_zagi import MAX_AIRSPEED_MPS, MIN_AIRSPEED_MPS, NOMINAL_AIRSPEED_MPS, ZAGI_KINEMATIC, BroadcastCounter
 
 ORBIT = Orbit((0.0, 0.0, 100.0), 150.0, -1)
 IDS = ("uav1", "uav2", "uav3", "uav4")
