@@ -1,0 +1,205 @@
+"""Collision-cone barrier on the corrected reference's acceleration: one row per body.
+
+The APF-CBF filter of paper 001 (`safety_qp`) bounds the closing speed by a first-order barrier
+on the reference velocity; at 200 m/s that bound falls faster than a fixed-wing can turn, and the
+QP has no solution on every fourth step of an obstacle pass (see `bench/safety_cone_study.py`).
+This module keeps the aircraft outside every body's collision cone (C3BF: Tayal, Thontepu et al.)
+and decides the reference's acceleration, so that the barrier's demands are bounded by what the
+aircraft can fly.
+
+Barrier (the collision cone, written as the predicted miss distance)
+---------------------------------------------------------------------
+For an aircraft i and a body k (a neighbour or an obstacle) let p = p_i − p_k, v = v_i − v_k
+(relative position and velocity, world frame) and r_c the cone radius (below). The unforced
+relative motion p + t v comes closest at
+
+    τ = −⟨p, v⟩/‖v‖²   (time to go, s),     q = p + max(τ, 0) v,     m = ‖q‖ = min_{t ≥ 0} ‖p + t v‖,
+
+and the barrier is the predicted miss distance beyond the cone radius,
+
+    h = m − r_c   (m).
+
+For an approaching body (τ > 0), m = d sin θ with θ the angle between −p and v, so h ≥ 0 ⟺
+θ ≥ asin(r_c/d): the relative velocity is outside the collision cone of the sphere of radius r_c,
+exactly the safe set of C3BF, h_c = ⟨p, v⟩ + ‖p‖‖v‖ cos φ ≥ 0 with cos φ = √(d² − r_c²)/d
+(Tayal et al.). For a receding body m = d. Two properties make this form the one to use:
+
+- m ≤ d (t = 0 is a candidate of the minimum): h ≥ 0 ⇒ d ≥ r_c at once, not only in the future.
+- Zero drift. While the body approaches, the envelope theorem gives ∂m/∂p = q̂ and
+  ∂m/∂v = τ q̂, and ⟨q̂, v⟩ = 0 at the minimiser, so along the motion
+
+      ḣ = τ ⟨q̂, a_i − a_k⟩        (τ > 0)                                              (1)
+
+  exactly: relative degree one in the acceleration, no term that a = 0 would have to fight.
+  Receding (τ ≤ 0), h = d − r_c and ḣ = ⟨p̂, v⟩ ≥ 0 whatever the acceleration.
+  C3BF's h_c = ‖v‖(√(L² + m² − r_c²) − L) (L = τ‖v‖, the distance to go along the line) has the
+  same zero set, but its gradient in v is ∝ m: on an exact collision course (m = 0) it has no
+  lateral component and its QP asks for braking (measured: every head-on step infeasible).
+  Here the gradient is τ q̂, never zero while approaching; on an exact collision course q̂ is the
+  convention's (`collision_course_escape`: v × ẑ, to the right of the relative velocity, as the
+  rules of the air turn both aircraft of a head-on pair).
+
+Condition (one row per body)
+----------------------------
+    τ ⟨q̂, a_i⟩ ≥ −s α(h, τ),     α(h, τ) = γ h        for h ≥ 0  (keep),
+                                 α(h, τ) = p h/τ      for h < 0  (recover, p ≥ 2),
+
+so the row is ⟨q̂, a_i⟩ ≥ b with b = −s γ h/τ (h ≥ 0) or b = min(s p |h|/τ², A) (h < 0).
+s is the aircraft's share of the pair: with a neighbour that runs the same filter on the same
+relative state, ∂h/∂p_k = −∂h/∂p_i and q̂_ki = −q̂_ik, so the two rows with s = ½ add up to
+(1) ≥ −α (reciprocal avoidance, as in Wang, Ames & Egerstedt); an obstacle (v_k = 0, a_k = 0)
+or a neighbour that does not hear this aircraft gets s = 1 and is assumed to fly straight at
+constant velocity. A is the escape acceleration: the radius of the largest ball around a = 0
+inside the part of the envelope the reference may use (`AccelerationEnvelope.escape_mps2`; for
+a static body q̂ ⊥ v_i, so the disc across the flight path counts). A fixed-wing is never asked
+to brake harder than −D/m: every row is satisfiable inside the envelope, and the one direction
+it may point along the flight path (for a moving body) is bounded by the envelope's along-track
+limits.
+
+Activation (from the closing geometry and the envelope, no fixed band)
+----------------------------------------------------------------------
+A row is active while the body approaches (τ > 0) and either τ ≤ τ_on or d ≤ R_near:
+
+    τ_on = √(p s r_c/(κ A)),     R_near = c_near r_c  (c_near ≥ √3),
+
+i.e. within the range R_act = ‖v‖ τ_on along the line: proportional to the closing speed. τ_on is
+where the largest recovery, |h| = r_c (m = 0), asks exactly κ A: a row never enters asking more
+than the fraction κ of the escape acceleration. R_near catches slow pairs (overtaking), whose
+time to go stays long while they are already close.
+
+Safety argument (continuous time; sampling and tracking are the allowances of the envelope)
+-------------------------------------------------------------------------------------------
+(i) Keep. With every active row at h ≥ 0, every bound is ≤ 0, so a_i = 0 meets every row: the QP
+    is feasible (a = 0 lies in the envelope when the aircraft can hold its velocity). By (1), a
+    row that holds keeps h ≥ 0 while it is active; an inactive approaching row is one with
+    τ > τ_on and d > R_near; a receding body has h = d − r_c with ḋ ≥ 0.
+(ii) Recover. A row enters with h₀ < 0 only at τ₀ ≥ τ_on (or at d₀ = R_near with τ₀ > τ_on): a
+    row that becomes active when τ turns positive has h = d − r_c ≥ 0. Its demand is then
+    s p |h₀|/τ₀² ≤ s p r_c/τ_on² = κ A ≤ A. With the condition met and the relative motion
+    closing as τ̇ = −(1 + ε) (|ε| ≤ ε_τ), d|h|/dτ ≥ p|h|/((1 + ε) τ) gives
+    |h(τ)| ≤ |h₀| (τ/τ₀)^{p'} with p' = p/(1 + ε_τ) ≥ 2: the demand s p|h|/τ² ≤ κ A (τ/τ₀)^{p'−2}
+    never grows (the cap A never binds on this path) and h → 0 at the closest approach.
+    Meanwhile d² = m² + L² with L = τ‖v‖ and m = r_c − |h|, so d ≥ r_c ⟺ L² ≥ 2 r_c|h| − |h|²,
+    implied by L₀² ≥ 2 r_c |h₀| (the right side falls as τ^{p'} ≤ τ²), i.e. by
+    d₀² ≥ r_c² + |h₀|², which d₀ ≥ √2 r_c guarantees; the τ rule enters at d₀ ≥ L₀ = ‖v‖τ_on and
+    the range rule at d₀ = R_near ≥ √3 r_c.
+(iii) One encounter at a time. If, while a row k recovers with demand c ≤ κ A along q̂_k, every
+    other active row j keeps the margin s_j γ h_j/τ_j ≥ κ A (h_j ≥ κ A τ_j/(s_j γ), a few metres
+    for the defaults), then a = c q̂_k meets every row and lies in the envelope (|a| ≤ A): the
+    QP is feasible.
+Hence d ≥ r_c for the corrected references, and with each aircraft within e of its reference,
+d ≥ r_c − 2e = r̲ + (sampling allowance) for pairs, r_c − e for obstacles (`cone_correction`).
+
+Outside that envelope (two bodies recovering at once with opposed directions, a gate between two
+obstacles narrower than their cones, neighbours' states that disagree so that both aircraft pick
+the same side) the QP can have no solution; the relaxed fallback then flies the least violating
+acceleration and counts it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+UP = np.array([0.0, 0.0, 1.0])
+EAST = np.array([1.0, 0.0, 0.0])
+EXACT_COURSE = 1e-9
+"""A miss distance below this fraction of the range (or of 1 m) is an exact collision course:
+q/m has no reliable direction there and the convention decides the side."""
+
+
+@dataclass(frozen=True)
+class BarrierRows:
+    """One entry per body: `active` (bool), the barrier h (the barrier's unit: m for the cone),
+    unit `normals` n (world frame) and `bounds` b (m/s²) of the aircraft's condition n·a_i ≥ b."""
+
+    active: np.ndarray
+    barrier: np.ndarray
+    normals: np.ndarray
+    bounds: np.ndarray
+
+
+@dataclass(frozen=True)
+class ConeSettings:
+    """keep_rate_per_s: γ of the keep side. recovery_exponent: p ≥ 2 of the recovery side.
+    demand_fraction: κ, the part of the escape acceleration a row may ask for on entry.
+    near_range_factor: c_near ≥ √3 of R_near = c_near r_c. See the module docstring."""
+
+    keep_rate_per_s: float = 4.0
+    recovery_exponent: float = 3.0
+    demand_fraction: float = 0.5
+    near_range_factor: float = 2.0
+
+    def __post_init__(self):
+        if not 0.0 < self.keep_rate_per_s < np.inf:
+            raise ValueError(f"keep_rate_per_s = {self.keep_rate_per_s}: expected a positive rate (1/s)")
+        if not 2.0 <= self.recovery_exponent < np.inf:
+            raise ValueError(f"recovery_exponent = {self.recovery_exponent}: expected p ≥ 2")
+        if not 0.0 < self.demand_fraction <= 1.0:
+            raise ValueError(f"demand_fraction = {self.demand_fraction}: expected 0 < κ ≤ 1")
+        if not math.sqrt(3.0) <= self.near_range_factor < np.inf:
+            raise ValueError(f"near_range_factor = {self.near_range_factor}: expected c_near ≥ √3")
+
+
+def closest_approach(offsets_m, relative_velocities_mps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(m, τ, q̂) per body for p = p_i − p_k (k×3, m) and v = v_i − v_k (k×3, m/s):
+    τ = −⟨p, v⟩/‖v‖² (0 without relative motion), q = p + max(τ, 0) v, m = ‖q‖, q̂ = q/m, or the
+    convention's direction on an exact collision course."""
+    p = np.asarray(offsets_m, dtype=float).reshape(-1, 3)
+    v = np.asarray(relative_velocities_mps, dtype=float).reshape(-1, 3)
+    speed_sq = np.einsum("ij,ij->i", v, v)
+    moving = speed_sq > 0.0
+    tau = np.where(moving, -np.einsum("ij,ij->i", p, v) / np.where(moving, speed_sq, 1.0), 0.0)
+    q = p + np.maximum(tau, 0.0)[:, None] * v
+    miss = np.sqrt(np.einsum("ij,ij->i", q, q))
+    exact = miss <= EXACT_COURSE * np.maximum(np.sqrt(np.einsum("ij,ij->i", p, p)), 1.0)
+    directions = q / np.where(exact, 1.0, miss)[:, None]
+    if exact.any():
+        directions[exact] = collision_course_escape(v[exact], p[exact])
+    return miss, tau, directions
+
+
+def collision_course_escape(relative_velocities_mps: np.ndarray, offsets_m: np.ndarray) -> np.ndarray:
+    """Unit escape directions on exact collision courses (k×3): v × ẑ, to the right of the
+    relative velocity; v × x̂ when v is vertical; p̂ without relative motion. Each is odd in
+    (p, v), so the two aircraft of a pair, which see (p, v) and (−p, −v), escape apart."""
+    v = relative_velocities_mps
+    speeds = np.sqrt(np.einsum("ij,ij->i", v, v))
+    out = np.cross(v, UP)
+    vertical = np.sqrt(np.einsum("ij,ij->i", out, out)) <= 1e-9 * speeds
+    out[vertical] = np.cross(v[vertical], EAST)
+    still = speeds == 0.0
+    out[still] = offsets_m[still]
+    norms = np.sqrt(np.einsum("ij,ij->i", out, out))
+    return out / np.where(norms > 0.0, norms, 1.0)[:, None]
+
+
+class CollisionCone:
+    """The barrier rows of the module docstring, for k bodies at once."""
+
+    def __init__(self, settings: ConeSettings = ConeSettings()):
+        self.settings = settings
+
+    def activation_time_s(self, cone_radius_m, share, escape_mps2) -> np.ndarray:
+        """τ_on = √(p s r_c/(κ A)) per body (s); +∞ where the escape acceleration A is 0."""
+        s = self.settings
+        numerator = s.recovery_exponent * np.asarray(share, float) * np.asarray(cone_radius_m, float)
+        denominator = s.demand_fraction * np.asarray(escape_mps2, float)
+        with np.errstate(divide="ignore"):
+            return np.sqrt(numerator / denominator)
+
+    def rows(self, offsets_m, relative_velocities_mps, cone_radius_m, share, escape_mps2) -> BarrierRows:
+        """Rows n·a_i ≥ b for bodies at p = p_i − p_k with v = v_i − v_k, cone radii r_c (m),
+        shares s and escape accelerations A (m/s², one per body or one for all)."""
+        s = self.settings
+        p = np.asarray(offsets_m, dtype=float).reshape(-1, 3)
+        miss, tau, normals = closest_approach(p, relative_velocities_mps)
+        h = miss - cone_radius_m
+        ranges = np.sqrt(np.einsum("ij,ij->i", p, p))
+        active = (tau > 0.0) & ((tau <= self.activation_time_s(cone_radius_m, share, escape_mps2))
+                                | (ranges <= s.near_range_factor * cone_radius_m))
+        tau_safe = np.where(tau > 0.0, tau, 1.0)
+        keep = -share * s.keep_rate_per_s * h / tau_safe
+        recover = np.minimum(share * s.recovery_exponent * -h / tau_safe ** 2, np.asarray(escape_mps2, float))
+        return BarrierRows(active, h, normals, np.where(h >= 0.0, keep, recover))

@@ -1,0 +1,253 @@
+"""Algorithm 1 of paper 001 at the acceleration level, around the collision-cone barrier.
+
+The corrected reference is a double integrator whose acceleration the filter decides, each step
+t_k of length dt, from the desired trajectory (p_d, v_d, a_d)(t_k):
+
+    a_des = a_d + k_v (v_d − v_ref) + k_p (p_d − p_ref)           return to the desired trajectory
+    a_ref = argmin ‖a − a_des‖²  s.t.  a ∈ f·P (wind axes of v_ref),   one barrier row per body
+    p_ref ← p_ref + v_ref dt + ½ a_ref dt²,   v_ref ← v_ref + a_ref dt      (exact for a held a_ref)
+
+and returns (p_ref, v_ref, a_ref)(t_k). P is the aircraft's acceleration envelope at its current
+velocity (`envelope.AccelerationEnvelope`, filled by the plant each step), f the fraction of it
+the reference may use (the rest is the tracking controller's), and the rows are those of
+`collision_cone.CollisionCone` (or of a compared barrier with the same `rows` call). The QP has
+three unknowns, the wind-axis components x = Rᵀa (R = `envelope.wind_axes(v_ref)`), in which the
+envelope is a box and two constant bank rows; it is the same projection problem as the velocity
+filter's and is solved by the same `safety_qp.VelocityQP` (OSQP, set up once, warm-started).
+
+The airspeed limits are barrier conditions on ‖v_ref‖ folded into the along-track bounds:
+a_t ≥ −γ_V (‖v_ref‖ − v_min) and a_t ≤ γ_V (v_max − ‖v_ref‖) keep v_min ≤ ‖v_ref‖ ≤ v_max and
+admit a = 0 in between.
+
+Algorithm 1's first branch holds to the bit: while no row is active the reference is the desired
+trajectory itself, and it stays so while the desired acceleration already satisfies every row and
+the envelope. Once corrected, the reference returns along the critically damped k_p, k_v law and
+is the desired trajectory again, exactly, when no row is active and it is within rejoin_m and
+rejoin_mps of it.
+
+Stated safety envelope (`SafetyEnvelope` and `collision_cone.ConeSettings`; the argument is in
+the `collision_cone` docstring):
+
+- cone radii r_c = r̲_ij + 2e + b for a pair, r̲_ik + e + b for an obstacle (r̲ = ε_min(r_i + r_j)):
+  e is the tracking lag allowance (every aircraft within e of its corrected reference), b the
+  sampling allowance (b ≥ ½ A_rel dt² of the in-step deviation from the sampled prediction);
+- the reference uses the fraction f of the envelope, a = 0 lies in it (the aircraft can hold
+  its velocity) and its escape acceleration A is > 0;
+- neighbours' states are their corrected references at t_k (shared exactly: a receiver that
+  extrapolates (p_ref, v_ref, a_ref) as a double integrator reproduces the next state), with
+  share ½ when both run this filter; obstacles and deaf neighbours fly straight (share 1);
+- closing geometry: τ̇ = −(1 + ε) with |ε| ≤ ε_τ and p ≥ 2(1 + ε_τ); every row enters from
+  outside its activation region (at t₀ no active row has h < 0); one encounter at a time
+  (while a row recovers, every other active row has h ≥ κ A τ_on/γ).
+Inside it, d_ij ≥ r̲_ij + b and d_ik ≥ r̲_ik + b, and no QP is infeasible: the relaxed fallback
+exists for what lies outside and is counted in `status.fallbacks`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Optional
+
+import numpy as np
+
+from .collision_cone import BarrierRows, CollisionCone
+from .correction import CorrectedReference
+from .envelope import AccelerationEnvelope, wind_axes
+from .potentials import Spheres
+from .safety_qp import (FALLBACK, PASS_THROUGH, REFERENCE_FEASIBLE, RELAXATION_WEIGHT, FilterStatus, VelocityQP,
+                        finite_vector, positive_finite)
+
+WEDGE_ROWS = 2
+
+
+@dataclass(frozen=True)
+class MovingSpheres:
+    """k neighbours to keep clear of: centres (k×3, m), velocities (k×3, m/s), radii (k, m)."""
+
+    centres_m: np.ndarray
+    velocities_mps: np.ndarray
+    radii_m: np.ndarray
+
+    def __post_init__(self):
+        spheres = Spheres(self.centres_m, self.radii_m)
+        velocities = np.asarray(self.velocities_mps, dtype=float)
+        velocities = velocities.reshape(0, 3) if velocities.size == 0 else velocities
+        if velocities.shape != spheres.centres_m.shape or not np.isfinite(velocities).all():
+            raise ValueError(f"velocities of shape {velocities.shape}: expected finite numbers, one 3-vector (m/s) "
+                             "per centre")
+        object.__setattr__(self, "centres_m", spheres.centres_m)
+        object.__setattr__(self, "radii_m", spheres.radii_m)
+        object.__setattr__(self, "velocities_mps", velocities)
+
+    @classmethod
+    def none(cls) -> MovingSpheres:
+        return cls(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
+
+    def __len__(self) -> int:
+        return len(self.radii_m)
+
+
+@dataclass(frozen=True)
+class SafetyEnvelope:
+    """pair_eps_min, obstacle_eps_min: ε_min of r̲ = ε_min (r_i + r_j) (paper 001 §3.2).
+    reference_fraction: f. lag_allowance_m: e. sampling_allowance_m: b. min/max_airspeed_mps and
+    airspeed_rate_per_s: v_min, v_max, γ_V of the reference's airspeed. See the module docstring."""
+
+    pair_eps_min: float
+    obstacle_eps_min: float
+    reference_fraction: float = 0.8
+    lag_allowance_m: float = 0.0
+    sampling_allowance_m: float = 0.5
+    min_airspeed_mps: float = 0.0
+    max_airspeed_mps: float = np.inf
+    airspeed_rate_per_s: float = 1.0
+
+    def __post_init__(self):
+        for name in ("pair_eps_min", "obstacle_eps_min"):
+            if not 1.0 < getattr(self, name) < np.inf:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected ε_min > 1")
+        if not 0.0 < self.reference_fraction <= 1.0:
+            raise ValueError(f"reference_fraction = {self.reference_fraction}: expected 0 < f ≤ 1")
+        for name in ("lag_allowance_m", "sampling_allowance_m"):
+            if not 0.0 <= getattr(self, name) < np.inf:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected a distance ≥ 0 (m)")
+        if not 0.0 <= self.min_airspeed_mps < self.max_airspeed_mps:
+            raise ValueError(f"min_airspeed_mps = {self.min_airspeed_mps}, max_airspeed_mps = {self.max_airspeed_mps}: "
+                             "expected 0 ≤ v_min < v_max")
+        positive_finite(self.airspeed_rate_per_s, "airspeed_rate_per_s", "a positive rate (1/s)")
+
+    def cone_radii_m(self, own_radius_m: float, neighbour_radii_m, obstacle_radii_m) -> np.ndarray:
+        """r_c of every neighbour, then every obstacle (m)."""
+        pair = self.pair_eps_min * (own_radius_m + np.asarray(neighbour_radii_m, float)) + 2.0 * self.lag_allowance_m
+        obstacle = self.obstacle_eps_min * (own_radius_m + np.asarray(obstacle_radii_m, float)) + self.lag_allowance_m
+        return np.concatenate((pair, obstacle)) + self.sampling_allowance_m
+
+
+@dataclass(frozen=True)
+class ReturnGains:
+    """k_p (1/s²) and k_v (1/s) of the return to the desired trajectory (default: critically
+    damped at 0.25 rad/s), and how close the reference must be to rejoin it (m, m/s)."""
+
+    position_per_s2: float = 0.0625
+    velocity_per_s: float = 0.5
+    rejoin_m: float = 1e-3
+    rejoin_mps: float = 1e-3
+
+    def __post_init__(self):
+        for name in ("position_per_s2", "velocity_per_s", "rejoin_m", "rejoin_mps"):
+            positive_finite(getattr(self, name), name, "a positive number")
+
+
+class ConeReferenceCorrection:
+    """Algorithm 1 of one aircraft (module docstring): `correct` returns the corrected reference
+    (p_ref, v_ref, a_ref) at t_k, `status` counts steps, pass-throughs, solves and fallbacks and
+    keeps the last outcome and the smallest barrier h_k (m) of the last step.
+
+    max_rows: the most neighbours plus obstacles a call may bring. barrier: an object with
+    `CollisionCone.rows`'s call (default: the collision cone with default settings).
+    neighbour_share: s of a neighbour when `correct` is given no shares."""
+
+    def __init__(self, own_radius_m: float, envelope: SafetyEnvelope, step_s: float, max_rows: int,
+                 barrier=None, gains: ReturnGains = ReturnGains(), neighbour_share: float = 0.5):
+        self.own_radius_m = positive_finite(own_radius_m, "own_radius_m", "a positive radius (m)")
+        self.envelope = envelope
+        self.step_s = positive_finite(step_s, "step_s", "a positive step (s)")
+        if max_rows < 0:
+            raise ValueError(f"max_rows = {max_rows}: expected a number ≥ 0")
+        self.max_rows = max_rows
+        self.barrier = CollisionCone() if barrier is None else barrier
+        self.gains = gains
+        if not 0.0 < neighbour_share <= 1.0:
+            raise ValueError(f"neighbour_share = {neighbour_share}: expected 0 < s ≤ 1")
+        self.neighbour_share = neighbour_share
+        self.status = FilterStatus()
+        self._qp = VelocityQP(max_rows + WEDGE_ROWS)
+        self._relaxed = VelocityQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
+        self._state: Optional[tuple[np.ndarray, np.ndarray]] = None  # (p_ref, v_ref)(t_k) while corrected
+
+    def correct(self, desired, envelope: AccelerationEnvelope, neighbours: MovingSpheres, obstacles: Spheres,
+                neighbour_shares=None) -> CorrectedReference:
+        """The corrected reference at t_k. desired: the desired sample (position_m, velocity_mps,
+        acceleration_mps2) at t_k; envelope: the aircraft's acceleration envelope now;
+        neighbours: their corrected references at t_k; neighbour_shares: s per neighbour (1 for
+        one that does not avoid this aircraft), default `neighbour_share`."""
+        p_d = finite_vector(desired.position_m, "desired position_m")
+        v_d = finite_vector(desired.velocity_mps, "desired velocity_mps")
+        a_d = finite_vector(desired.acceleration_mps2, "desired acceleration_mps2")
+        if len(neighbours) + len(obstacles) > self.max_rows:
+            raise ValueError(f"{len(neighbours)} neighbours and {len(obstacles)} obstacles for a filter set up "
+                             f"with max_rows = {self.max_rows}")
+        shares = self._shares(neighbours, obstacles, neighbour_shares)
+        on_desired = self._state is None
+        p, v = (p_d, v_d) if on_desired else self._state
+        usable = self.usable_envelope(envelope, v)
+        rows = self.rows(p, v, usable, neighbours, obstacles, shares)
+        self.status.steps += 1
+        self.status.barrier = float(rows.barrier.min()) if len(rows.barrier) else float("nan")
+        active = rows.active
+        if not active.any() and (on_desired or (np.linalg.norm(p_d - p) < self.gains.rejoin_m
+                                                and np.linalg.norm(v_d - v) < self.gains.rejoin_mps)):
+            return self._desired(p_d, v_d, a_d, PASS_THROUGH)
+        a_des = a_d + self.gains.velocity_per_s * (v_d - v) + self.gains.position_per_s2 * (p_d - p)
+        axes = wind_axes(v)
+        lo, hi = usable.box()
+        wedge_normals, wedge_bounds = usable.wedge_rows()
+        normals = np.vstack((rows.normals[active] @ axes, wedge_normals))
+        bounds = np.concatenate((rows.bounds[active], wedge_bounds))
+        x, outcome = self._qp.solve(axes.T @ a_des, lo, hi, normals, bounds)
+        if outcome == REFERENCE_FEASIBLE and on_desired:
+            return self._desired(p_d, v_d, a_d, REFERENCE_FEASIBLE)
+        if outcome != REFERENCE_FEASIBLE:
+            self.status.solves += 1
+        if x is None:
+            x, outcome = self._fall_back(axes.T @ a_des, lo, hi, normals, bounds, len(wedge_bounds), outcome)
+        a_ref = axes @ x
+        self.status.last = outcome
+        self._state = (p + v * self.step_s + 0.5 * self.step_s ** 2 * a_ref, v + a_ref * self.step_s)
+        return CorrectedReference(p, v, a_ref, True)
+
+    def usable_envelope(self, envelope: AccelerationEnvelope, velocity_mps) -> AccelerationEnvelope:
+        """f·P with the along-track bounds tightened by the airspeed conditions (module docstring);
+        outside [v_min, v_max] they close on the acceleration towards it that f·P allows."""
+        e = self.envelope
+        usable = envelope.scaled(e.reference_fraction)
+        speed_mps = float(np.linalg.norm(velocity_mps))
+        low = min(max(usable.along_min_mps2, -e.airspeed_rate_per_s * (speed_mps - e.min_airspeed_mps)),
+                  usable.along_max_mps2)
+        high = max(min(usable.along_max_mps2, e.airspeed_rate_per_s * (e.max_airspeed_mps - speed_mps)), low)
+        return replace(usable, along_min_mps2=low, along_max_mps2=high)
+
+    def rows(self, position_m, velocity_mps, usable: AccelerationEnvelope, neighbours: MovingSpheres,
+             obstacles: Spheres, shares: np.ndarray) -> BarrierRows:
+        """The barrier rows of every neighbour, then every obstacle, for the reference at
+        (position_m, velocity_mps): the escape acceleration of a neighbour is the ball's, of an
+        obstacle the disc's across the flight path (`AccelerationEnvelope.escape_mps2`)."""
+        centres = np.concatenate((neighbours.centres_m, obstacles.centres_m))
+        velocities = np.concatenate((neighbours.velocities_mps, np.zeros((len(obstacles), 3))))
+        escape = np.concatenate((np.full(len(neighbours), usable.escape_mps2()),
+                                 np.full(len(obstacles), usable.escape_mps2(across_only=True))))
+        radii = self.envelope.cone_radii_m(self.own_radius_m, neighbours.radii_m, obstacles.radii_m)
+        return self.barrier.rows(position_m - centres, velocity_mps - velocities, radii, shares, escape)
+
+    def _shares(self, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares) -> np.ndarray:
+        if neighbour_shares is None:
+            neighbour_shares = np.full(len(neighbours), self.neighbour_share)
+        shares = np.asarray(neighbour_shares, dtype=float).reshape(-1)
+        if len(shares) != len(neighbours) or not ((shares > 0.0) & (shares <= 1.0)).all():
+            raise ValueError(f"neighbour_shares = {neighbour_shares!r}: expected one share 0 < s ≤ 1 per neighbour")
+        return np.concatenate((shares, np.ones(len(obstacles))))
+
+    def _fall_back(self, x_des, lo, hi, normals, bounds, hard_rows: int, outcome: str) -> tuple[np.ndarray, str]:
+        """The relaxed QP (barrier rows relaxed by one slack, the bank rows kept), or, if OSQP fails
+        on it too, straight flight held within the box."""
+        self.status.fallbacks += 1
+        x, relaxed_outcome = self._relaxed.solve(x_des, lo, hi, normals, bounds, hard_rows)
+        if x is not None:
+            return x, f"{FALLBACK}: relaxed ({outcome})"
+        return np.clip(np.zeros(3), lo, hi), f"{FALLBACK}: hold ({outcome}; relaxed: {relaxed_outcome})"
+
+    def _desired(self, p_d, v_d, a_d, outcome: str) -> CorrectedReference:
+        """Algorithm 1's first branch: the desired sample itself."""
+        self._state = None
+        self.status.last = outcome
+        self.status.pass_throughs += outcome == PASS_THROUGH
+        return CorrectedReference(p_d, v_d, a_d, False)
