@@ -24,6 +24,20 @@ and cvxopt's matrix conversion, reported apart, are left out); the per-aircraft 
 aircraft's whole step, from its neighbours' positions to v_ref (aircraft run in their own
 processes, in parallel), so the ratio is conservative for the per-aircraft side. The sum over all
 N aircraft is reported as well.
+
+Collision-cone filter (`cone_correction.ConeReferenceCorrection`, the acceleration-level filter):
+the same two measurements. Per aircraft: one aircraft east at 200 m/s wants 3 m/s² to its right,
+into m = 1, 4, 16, 64 neighbours flying west at 150 m/s, 450-750 m ahead, 0.5-8 m to its right and
+±3 m in height (a new such encounter every second): every row is active (time to go below
+τ_on), recovers and points left, so the QP is feasible and binds. The problems (m barrier rows, 2 bank rows and the wind-axis box) of the steps
+that need a solve are recorded once and replayed to `AccelerationQP` warm and cold; `correct` is
+timed over the flight. Centralised: N = 5, 20, 50 point masses in a 2 km ball, at least 200 m
+apart, converging at 200 m/s on points within 100 m of the centre; one QP over all 3N wind-axis
+accelerations with every aircraft's box and bank rows and one row per pair, q̂ᵀ(R_i x_i − R_j x_j)
+≥ b_ij (the whole pair, s = 1, with both escape accelerations), rows of pairs outside their
+activation region left open; OSQP with `AccelerationQP.SETTINGS` (set up once, warm) and cvxopt
+(Robotarium options). The swarm flies the OSQP solution; every aircraft's own `correct` on the
+same states is timed beside it.
 """
 from __future__ import annotations
 
@@ -33,6 +47,7 @@ import json
 import os
 import platform
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import cvxopt
@@ -43,6 +58,8 @@ from scipy import sparse
 
 from collision_avoidance import (BarrierSettings, KinematicLimits, SafetyFilter, SafetyMargins, Spheres, VelocityQP,
                                  closed_form_single_row, pair_barriers)
+from collision_avoidance.cone_correction import AccelerationQP, ConeReferenceCorrection, MovingSpheres, SafetyEnvelope
+from collision_avoidance.envelope import AccelerationEnvelope, wind_axes
 
 REPO = Path(__file__).resolve().parents[1]
 DT_S = 0.02
@@ -246,6 +263,198 @@ def centralised_point(n: int, steps: int, rng) -> dict:
     return point
 
 
+# --- the collision-cone filter -------------------------------------------------------------------
+
+CONE_DT_S = 0.02
+CONE_RADIUS_M = 1.5
+CONE_SAFETY = SafetyEnvelope(3.0, 3.0, min_airspeed_mps=60.0, max_airspeed_mps=300.0)
+
+
+@dataclass(frozen=True)
+class Desired:
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    acceleration_mps2: np.ndarray
+
+
+def point_mass_envelope(velocity_mps) -> AccelerationEnvelope:
+    """paper001_formation.yaml's point mass: 200 kg, 6 kN, S·C_D = 0.05 m², 6 g, 80°."""
+    speed = float(np.linalg.norm(velocity_mps))
+    return AccelerationEnvelope.point_mass(200.0, 0.5 * 1.225 * speed ** 2 * 0.05, 6000.0, 6.0, np.radians(80.0),
+                                           float(np.arcsin(np.clip(velocity_mps[2] / speed, -1.0, 1.0))))
+
+
+def cone_problem(correction: ConeReferenceCorrection, position, velocity, a_des, neighbours: MovingSpheres):
+    """The QP `correct` solves at this state: (x_des, lo, hi, normals, bounds) in wind axes."""
+    usable = correction.usable_envelope(point_mass_envelope(velocity), velocity)
+    rows = correction.rows(position, velocity, usable, neighbours, Spheres.none(), np.full(len(neighbours), 0.5))
+    axes = wind_axes(velocity)
+    lo, hi = correction.qp_box(usable)
+    wedge_normals, wedge_bounds = usable.wedge_rows()
+    return (axes.T @ a_des, lo, hi, np.vstack((rows.normals[rows.active] @ axes, wedge_normals)),
+            np.concatenate((rows.bounds[rows.active], wedge_bounds)), int(rows.active.sum()))
+
+
+def oncoming(rows: int, rng) -> MovingSpheres:
+    """`rows` neighbours flying west at 150 m/s, 450-750 m ahead of the origin (time to go 1.3-2.1 s
+    at 350 m/s closing, inside τ_on = 2.4 s), 0.5-8 m to the right (−y) and ±3 m in height: each on
+    a course inside its 9.5 m cone, so its row recovers and binds."""
+    ahead = rng.uniform(450.0, 750.0, rows)
+    return MovingSpheres(np.column_stack((ahead, -rng.uniform(0.5, 8.0, rows), rng.uniform(-3.0, 3.0, rows))),
+                         np.tile([-150.0, 0.0, 0.0], (rows, 1)), np.full(rows, CONE_RADIUS_M))
+
+
+FLIGHT_STEPS = 50
+"""Steps of one encounter (1 s, before the nearest neighbour passes); a new one follows."""
+
+
+def cone_per_aircraft_point(rows: int, steps: int, repeats: int, rng) -> dict:
+    correction = ConeReferenceCorrection(CONE_RADIUS_M, CONE_SAFETY, CONE_DT_S, rows)
+    velocity, turn = np.array([200.0, 0.0, 0.0]), np.array([0.0, -3.0, 0.0])
+    problems, calls, state = [], [], None
+    for k in range(steps):
+        if k % FLIGHT_STEPS == 0:
+            neighbours, start, state = oncoming(rows, rng), np.zeros(3), None
+            start_s = k * CONE_DT_S
+        t = k * CONE_DT_S - start_s
+        desired = Desired(start + velocity * t + 0.5 * turn * t * t, velocity + turn * t, turn)
+        moved = MovingSpheres(neighbours.centres_m + neighbours.velocities_mps * t, neighbours.velocities_mps,
+                              neighbours.radii_m)
+        p, v = (desired.position_m, desired.velocity_mps) if state is None else state
+        a_des = turn + correction.gains.velocity_per_s * (desired.velocity_mps - v) + \
+            correction.gains.position_per_s2 * (desired.position_m - p)
+        *problem, active = cone_problem(correction, p, v, a_des, moved)
+        x_des, lo, hi, normals, bounds = problem
+        if active == rows and not (np.all((lo <= x_des) & (x_des <= hi)) and np.all(normals @ x_des >= bounds)):
+            problems.append(tuple(problem))
+        elapsed, out = timed(correction.correct, desired, point_mass_envelope(v), moved, Spheres.none())
+        calls.append(elapsed)
+        state = (out.position_m + out.velocity_mps * CONE_DT_S + 0.5 * out.acceleration_mps2 * CONE_DT_S ** 2,
+                 out.velocity_mps + out.acceleration_mps2 * CONE_DT_S) if out.corrected else None
+    point = {"rows": rows, "problems": len(problems)}
+    for mode, warm in (("warm", True), ("cold", False)):
+        qp = AccelerationQP(rows + 2, warm_start=warm)
+        times, outcomes = [], set()
+        for _ in range(repeats):
+            for problem in problems:
+                elapsed, (_, outcome) = timed(qp.solve, *problem)
+                times.append(elapsed)
+                outcomes.add(outcome)
+        point[mode] = summary_us(times) | {"outcomes": sorted(outcomes)}
+    point["filter_call"] = summary_us(calls)
+    point["filter_status"] = vars(correction.status)
+    return point
+
+
+def converging_swarm(n: int, rng) -> tuple[np.ndarray, np.ndarray]:
+    positions = []
+    while len(positions) < n:
+        candidate = rng.uniform(-2000.0, 2000.0, 3) * np.array([1.0, 1.0, 0.1])
+        if np.linalg.norm(candidate) <= 2000.0 and all(np.linalg.norm(candidate - p) >= 200.0 for p in positions):
+            positions.append(candidate)
+    positions = np.array(positions)
+    aims_at = rng.uniform(-100.0, 100.0, (n, 3))
+    headings = (aims_at - positions) / np.linalg.norm(aims_at - positions, axis=1, keepdims=True)
+    return positions, 200.0 * headings
+
+
+class CentralisedCone:
+    """The whole swarm's acceleration QP in OSQP: set up once on the all-pairs pattern, warm-started."""
+
+    def __init__(self, n: int, settings: dict):
+        self.n = n
+        self.pairs = np.array(list(itertools.combinations(range(n), 2)))
+        count = len(self.pairs)
+        pair_rows = np.repeat(np.arange(count), 6)
+        pair_columns = (3 * self.pairs[:, [0, 0, 0, 1, 1, 1]] + np.array([0, 1, 2, 0, 1, 2])).ravel()
+        wedge_rows = 3 * n + count + np.repeat(np.arange(2 * n), 2)
+        wedge_columns = (3 * np.repeat(np.arange(n), 2)[:, None] + np.array([1, 2])).ravel()
+        rows = np.concatenate((np.arange(3 * n), 3 * n + pair_rows, wedge_rows))
+        columns = np.concatenate((np.arange(3 * n), pair_columns, wedge_columns))
+        order = sparse.coo_matrix((np.arange(1.0, len(rows) + 1), (rows, columns)),
+                                  shape=(3 * n + count + 2 * n, 3 * n)).tocsc()
+        self._order = order.data.astype(int) - 1
+        self._rows, self._columns, self._shape = rows, columns, order.shape
+        self._solver = osqp.OSQP()
+        self._solver.setup(sparse.identity(3 * n, format="csc"), np.zeros(3 * n), order,
+                           np.full(order.shape[0], -np.inf), np.full(order.shape[0], np.inf), **settings)
+
+    def matrices(self, positions, velocities, correction: ConeReferenceCorrection):
+        """Entries (in the setup's order), lower and upper bounds, and the dense rows for cvxopt."""
+        n, (i, j) = self.n, self.pairs.T
+        axes = np.array([wind_axes(v) for v in velocities])
+        usable = [correction.usable_envelope(point_mass_envelope(v), v) for v in velocities]
+        boxes = [correction.qp_box(u) for u in usable]
+        escape = np.array([u.escape_mps2() for u in usable])
+        rows = correction.barrier.rows(positions[i] - positions[j], velocities[i] - velocities[j],
+                                       np.full(len(i), CONE_SAFETY.cone_radii_m(CONE_RADIUS_M, [CONE_RADIUS_M], [])[0]),
+                                       np.ones(len(i)), escape[i] + escape[j])
+        wedge_normals, wedge_bounds = usable[0].wedge_rows()
+        own = np.einsum("kd,kdc->kc", rows.normals, axes[i])
+        theirs = -np.einsum("kd,kdc->kc", rows.normals, axes[j])
+        entries = np.concatenate((np.ones(3 * n), np.hstack((own, theirs)).ravel(), np.tile(wedge_normals[:, 1:].ravel(), n)))
+        lower = np.concatenate([b[0] for b in boxes] + [np.where(rows.active, rows.bounds, -np.inf), np.tile(wedge_bounds, n)])
+        upper = np.concatenate([b[1] for b in boxes] + [np.full(len(i) + 2 * n, np.inf)])
+        return entries, lower, upper, axes
+
+    def solve(self, x_des, entries, lower, upper):
+        self._solver.update(q=-x_des, Ax=entries[self._order], l=lower, u=upper)
+        result = self._solver.solve(raise_error=False)
+        return result.x, result.info.status
+
+    def cvxopt_matrices(self, x_des, entries, lower, upper) -> tuple:
+        """The Robotarium's arguments for the same problem: P = 2I, q = −2 x_des, and G x ≤ h from
+        every finite bound of every row (G dense)."""
+        matrix = sparse.coo_matrix((entries, (self._rows, self._columns)), shape=self._shape).toarray()
+        low, high = np.isfinite(lower), np.isfinite(upper)
+        return cvxopt_matrices(x_des, np.vstack((-matrix[low], matrix[high])), np.concatenate((-lower[low], upper[high])))
+
+
+def cone_centralised_point(n: int, steps: int, rng) -> dict:
+    positions, velocities = converging_swarm(n, rng)
+    starts, desired_velocities = positions.copy(), velocities.copy()
+    correction = ConeReferenceCorrection(CONE_RADIUS_M, CONE_SAFETY, CONE_DT_S, n - 1)
+    central = CentralisedCone(n, AccelerationQP.SETTINGS)
+    filters = [ConeReferenceCorrection(CONE_RADIUS_M, CONE_SAFETY, CONE_DT_S, n - 1) for _ in range(n)]
+    times = {name: [] for name in ("osqp_ours", "cvxopt_robotarium", "cvxopt_conversion", "per_aircraft_call",
+                                   "per_aircraft_sum")}
+    statuses = {name: set() for name in ("osqp_ours", "cvxopt_robotarium")}
+    active_pairs = []
+    for k in range(steps):
+        entries, lower, upper, axes = central.matrices(positions, velocities, correction)
+        active_pairs.append(int(np.isfinite(lower[3 * n:3 * n + len(central.pairs)]).sum()))
+        elapsed, (x, status) = timed(central.solve, np.zeros(3 * n), entries, lower, upper)
+        times["osqp_ours"].append(elapsed)
+        statuses["osqp_ours"].add(status)
+        elapsed, matrices = timed(central.cvxopt_matrices, np.zeros(3 * n), entries, lower, upper)
+        times["cvxopt_conversion"].append(elapsed)
+        elapsed, status = timed(cvxopt_solve, matrices, ROBOTARIUM_CVXOPT)
+        times["cvxopt_robotarium"].append(elapsed)
+        statuses["cvxopt_robotarium"].add(status)
+        calls = []
+        for i, f in enumerate(filters):
+            others = np.arange(n) != i
+            desired = Desired(starts[i] + desired_velocities[i] * k * CONE_DT_S, desired_velocities[i], np.zeros(3))
+            calls.append(timed(f.correct, desired, point_mass_envelope(velocities[i]),
+                               MovingSpheres(positions[others], velocities[others], np.full(n - 1, CONE_RADIUS_M)),
+                               Spheres.none())[0])
+        times["per_aircraft_call"].extend(calls)
+        times["per_aircraft_sum"].append(sum(calls))
+        accelerations = np.einsum("kdc,kc->kd", axes, (x if x is not None and np.all(np.isfinite(x))
+                                                        else np.zeros(3 * n)).reshape(n, 3))
+        positions = positions + velocities * CONE_DT_S + 0.5 * accelerations * CONE_DT_S ** 2
+        velocities = velocities + accelerations * CONE_DT_S
+    point = {"aircraft": n, "pair_rows": len(central.pairs), "active_pair_rows_mean": float(np.mean(active_pairs)),
+             "steps": steps}
+    point |= {name: summary_us(t) for name, t in times.items()}
+    point["statuses"] = {name: sorted(s) for name, s in statuses.items()}
+    point["per_aircraft_solves"] = sum(f.status.solves for f in filters)
+    point["per_aircraft_fallbacks"] = sum(f.status.fallbacks for f in filters)
+    per_aircraft = point["per_aircraft_call"]["median_us"]
+    point["ratio_to_per_aircraft_call"] = {name: point[name]["median_us"] / per_aircraft for name in statuses}
+    return point
+
+
 # --- report --------------------------------------------------------------------------------------
 
 LABELS = {"warm": "OSQP warm", "cold": "OSQP cold", "closed_form": "closed form", "filter_call": "SafetyFilter.correct"}
@@ -265,6 +474,19 @@ def print_tables(results: dict) -> None:
                           for name in CENTRALISED)
         print(f"  {p['aircraft']:>4} {p['pair_rows']:>6} {central} {p['per_aircraft_call']['median_us']:13.1f}"
               f" {p['per_aircraft_sum']['median_us']:9.0f}")
+    print("collision-cone filter: per-aircraft acceleration QP, µs       median       p99")
+    for point in results["cone_per_aircraft"]:
+        for mode in ("warm", "cold", "filter_call"):
+            label = {"warm": "OSQP warm", "cold": "OSQP cold", "filter_call": "ConeReferenceCorrection.correct"}[mode]
+            print(f"  {point['rows']:>2} rows  {label:<33} {point[mode]['median_us']:9.1f} {point[mode]['p99_us']:9.1f}"
+                  + (f"   ({point['problems']} problems)" if mode == "warm" else ""))
+    print("collision-cone filter: centralised QP (solver call) vs one aircraft's step, medians in µs")
+    print("     N  pairs  active     osqp_ours (ratio)  cvxopt_robotarium (ratio)  per-aircraft  sum of N")
+    for p in results["cone_centralised"]:
+        r = p["ratio_to_per_aircraft_call"]
+        print(f"  {p['aircraft']:>4} {p['pair_rows']:>6} {p['active_pair_rows_mean']:7.1f} {p['osqp_ours']['median_us']:13.0f} "
+              f"({r['osqp_ours']:5.1f}×) {p['cvxopt_robotarium']['median_us']:17.0f} ({r['cvxopt_robotarium']:5.1f}×)"
+              f" {p['per_aircraft_call']['median_us']:13.1f} {p['per_aircraft_sum']['median_us']:9.0f}")
     for name, aim in results["aims"].items():
         print(f"aim {name}: {json.dumps(aim)}")
 
@@ -272,8 +494,12 @@ def print_tables(results: dict) -> None:
 def aims(results: dict) -> dict:
     four_rows_us = next(p for p in results["per_aircraft"] if p["rows"] == 4)["warm"]["median_us"]
     ratios = next(p for p in results["centralised"] if p["aircraft"] == 50)["ratio_to_per_aircraft_call"]
+    cone_four_rows_us = next(p for p in results["cone_per_aircraft"] if p["rows"] == 4)["warm"]["median_us"]
+    cone_ratios = next(p for p in results["cone_centralised"] if p["aircraft"] == 50)["ratio_to_per_aircraft_call"]
     return {
         "median_4_rows_warm_le_50us": {"measured_us": round(four_rows_us, 1), "met": four_rows_us <= 50.0},
+        "cone_median_4_rows_warm_le_60us": {"measured_us": round(cone_four_rows_us, 1), "met": cone_four_rows_us <= 60.0},
+        "cone_centralised_over_per_aircraft_at_50": {name: round(r, 1) for name, r in cone_ratios.items()},
         "per_aircraft_100x_below_centralised_at_50": {
             "ratios": {name: round(r, 1) for name, r in ratios.items()},
             "met_against": sorted(name for name, r in ratios.items() if r >= 100.0)},
@@ -295,6 +521,10 @@ def main() -> int:
     results["per_aircraft"] = [per_aircraft_point(rows, steps, repeats, rng) for rows in (1, 4, 16, 64)]
     central_steps = {5: 300, 20: 150, 50: 100} if not args.quick else {5: 10, 20: 5, 50: 3}
     results["centralised"] = [centralised_point(n, central_steps[n], rng) for n in (5, 20, 50)]
+    results["cone_osqp_settings"] = AccelerationQP.SETTINGS
+    results["cone_per_aircraft"] = [cone_per_aircraft_point(rows, 150 if args.quick else 300, repeats, rng)
+                                    for rows in (1, 4, 16, 64)]
+    results["cone_centralised"] = [cone_centralised_point(n, central_steps[n], rng) for n in (5, 20, 50)]
     results["aims"] = aims(results)
     print_tables(results)
     Path(args.out).write_text(json.dumps(results, indent=2))

@@ -13,7 +13,8 @@ the reference may use (the rest is the tracking controller's), and the rows are 
 `collision_cone.CollisionCone` (or of a compared barrier with the same `rows` call). The QP has
 three unknowns, the wind-axis components x = Rᵀa (R = `envelope.wind_axes(v_ref)`), in which the
 envelope is a box and two constant bank rows; it is the same projection problem as the velocity
-filter's and is solved by the same `safety_qp.VelocityQP` (OSQP, set up once, warm-started).
+filter's, solved by `safety_qp.VelocityQP`'s OSQP problem (set up once, warm-started) with one
+setting changed (`AccelerationQP`).
 
 The airspeed limits are barrier conditions on ‖v_ref‖ folded into the along-track bounds:
 a_t ≥ −γ_V (‖v_ref‖ − v_min) and a_t ≤ γ_V (v_max − ‖v_ref‖) keep v_min ≤ ‖v_ref‖ ≤ v_max and
@@ -44,6 +45,7 @@ exists for what lies outside and is counted in `status.fallbacks`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Optional
 
@@ -57,6 +59,15 @@ from .safety_qp import (FALLBACK, PASS_THROUGH, REFERENCE_FEASIBLE, RELAXATION_W
                         finite_vector, positive_finite)
 
 WEDGE_ROWS = 2
+
+
+class AccelerationQP(VelocityQP):
+    """`VelocityQP` with OSQP's step size ρ adapted every 25 iterations. With the velocity filter's
+    setting (the interval follows the setup time, which for three unknowns never triggers it) a
+    row parallel to a box face with its bound near 0, which the collision-course convention
+    produces (q̂ along the lateral axis), holds ADMM at ρ = 0.1 for all 4000 iterations."""
+
+    SETTINGS = dict(VelocityQP.SETTINGS, adaptive_rho_interval=25)
 
 
 @dataclass(frozen=True)
@@ -160,8 +171,8 @@ class ConeReferenceCorrection:
             raise ValueError(f"neighbour_share = {neighbour_share}: expected 0 < s ≤ 1")
         self.neighbour_share = neighbour_share
         self.status = FilterStatus()
-        self._qp = VelocityQP(max_rows + WEDGE_ROWS)
-        self._relaxed = VelocityQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
+        self._qp = AccelerationQP(max_rows + WEDGE_ROWS)
+        self._relaxed = AccelerationQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
         self._state: Optional[tuple[np.ndarray, np.ndarray]] = None  # (p_ref, v_ref)(t_k) while corrected
 
     def correct(self, desired, envelope: AccelerationEnvelope, neighbours: MovingSpheres, obstacles: Spheres,
@@ -189,7 +200,7 @@ class ConeReferenceCorrection:
             return self._desired(p_d, v_d, a_d, PASS_THROUGH)
         a_des = a_d + self.gains.velocity_per_s * (v_d - v) + self.gains.position_per_s2 * (p_d - p)
         axes = wind_axes(v)
-        lo, hi = usable.box()
+        lo, hi = self.qp_box(usable)
         wedge_normals, wedge_bounds = usable.wedge_rows()
         normals = np.vstack((rows.normals[active] @ axes, wedge_normals))
         bounds = np.concatenate((rows.bounds[active], wedge_bounds))
@@ -210,7 +221,8 @@ class ConeReferenceCorrection:
         outside [v_min, v_max] they close on the acceleration towards it that f·P allows."""
         e = self.envelope
         usable = envelope.scaled(e.reference_fraction)
-        speed_mps = float(np.linalg.norm(velocity_mps))
+        v = np.asarray(velocity_mps, dtype=float)
+        speed_mps = math.sqrt(float(v @ v))
         low = min(max(usable.along_min_mps2, -e.airspeed_rate_per_s * (speed_mps - e.min_airspeed_mps)),
                   usable.along_max_mps2)
         high = max(min(usable.along_max_mps2, e.airspeed_rate_per_s * (e.max_airspeed_mps - speed_mps)), low)
@@ -227,6 +239,16 @@ class ConeReferenceCorrection:
                                  np.full(len(obstacles), usable.escape_mps2(across_only=True))))
         radii = self.envelope.cone_radii_m(self.own_radius_m, neighbours.radii_m, obstacles.radii_m)
         return self.barrier.rows(position_m - centres, velocity_mps - velocities, radii, shares, escape)
+
+    @staticmethod
+    def qp_box(usable: AccelerationEnvelope) -> tuple[np.ndarray, np.ndarray]:
+        """The envelope's box for the QP (wind axes). A lower normal bound at the bank wedge's apex is implied
+        by the wedge and left out: three constraints through one edge make a degenerate vertex,
+        on which OSQP converges slowly, exactly where a push-over at zero lift is the answer."""
+        lo, hi = usable.box()
+        if usable.has_bank_wedge and lo[1] <= -usable.lift_gravity_mps2:
+            lo[1] = -np.inf
+        return lo, hi
 
     def _shares(self, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares) -> np.ndarray:
         if neighbour_shares is None:

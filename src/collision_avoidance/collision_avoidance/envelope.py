@@ -29,10 +29,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-UP = np.array([0.0, 0.0, 1.0])
-NORTH = np.array([0.0, 1.0, 0.0])
-
-
 @dataclass(frozen=True)
 class AccelerationEnvelope:
     """The polytope of the module docstring (all m/s², wind axes of the current velocity).
@@ -148,12 +144,16 @@ def wind_axes(velocity_mps) -> np.ndarray:
     Flying vertically, where ẑ × t̂ vanishes, l̂ = north × t̂ normalised. A velocity of zero has no
     wind axes: ValueError."""
     v = np.asarray(velocity_mps, dtype=float)
-    speed_mps = float(np.linalg.norm(v))
+    speed_mps = math.sqrt(float(v @ v))
     if not 0.0 < speed_mps < np.inf:
         raise ValueError(f"velocity_mps = {velocity_mps!r}: expected a finite, non-zero velocity (m/s)")
-    along = v / speed_mps
-    left = np.cross(UP, along)
-    if np.linalg.norm(left) < 1e-9:
-        left = np.cross(NORTH, along)
-    left /= np.linalg.norm(left)
-    return np.column_stack((along, np.cross(along, left), left))
+    tx, ty, tz = v / speed_mps
+    horizontal = math.hypot(tx, ty)
+    if horizontal > 1e-9:  # l̂ = ẑ × t̂/‖ẑ × t̂‖ = (−t_y, t_x, 0)/‖·‖, n̂ = t̂ × l̂
+        lx, ly, lz = -ty / horizontal, tx / horizontal, 0.0
+    else:  # l̂ = north × t̂/‖·‖ = (t_z, 0, −t_x)/‖·‖
+        norm = math.hypot(tz, tx)
+        lx, ly, lz = tz / norm, 0.0, -tx / norm
+    return np.array([[tx, ty * lz - tz * ly, lx],
+                     [ty, tz * lx - tx * lz, ly],
+                     [tz, tx * ly - ty * lx, lz]])
