@@ -13,11 +13,11 @@ perfectly), on the same cases.
     largest deviation of the reference from p_d.
 (b) Pairs at 200 m/s (r̲_ij = 9 m): head-on (exact, 3 m apart, 3 m apart in 3-D), crossing at 90°
     and at 45° climbing, overtaking at 100 m/s: the three barriers, the same numbers.
-(c) Random traffic: the property test's generator (`test_cone_safety_property.traffic`) at
-    dt = 0.02 s, cases inside the stated envelope and outside it (rejected by
-    `inside_the_envelope`), and dense crossings (4-8 aircraft through a 60 m region within ±1 s,
-    0-2 obstacles: outside the envelope by design): cases, cases with a violation of r̲ (pairs or
-    obstacles), cases with a fallback, smallest margin. The same dense crossings with the
+(c) Random traffic: the property test's generator (`test_cone_safety_property.traffic`, its
+    cases inside the stated envelope) at dt = 0.02 s instead of 0.05 s, and dense crossings (4-8
+    aircraft through a 60 m region within ±1 s, 0-2 obstacles: outside the envelope by design,
+    several encounters at once): cases, cases with a violation of r̲ (pairs or obstacles), cases
+    with a fallback, smallest margins. The same dense crossings with the
     APF-CBF filter (paper-001 settings, v_min 140 m/s) give the paper filter's violation fraction.
 """
 from __future__ import annotations
@@ -208,21 +208,20 @@ def summarise(results: list[dict]) -> dict:
 
 def traffic_study(cases: int, seed: int) -> dict:
     import test_cone_safety_property as prop
-    from hypothesis import HealthCheck, given, settings, strategies as st
+    from hypothesis import HealthCheck, given, settings
 
-    inside, outside = [], []
+    inside = []
 
     @settings(max_examples=cases, deadline=None, database=None, derandomize=True,
               suppress_health_check=list(HealthCheck))
     @given(prop.traffic())
     def collect(t):
-        (inside if prop.inside_the_envelope(t) else outside).append(t)
+        if prop.inside_the_envelope(t):
+            inside.append(t)
 
     collect()
-    result = {}
-    for label, group in (("inside_the_envelope", inside), ("outside_the_envelope", outside[:len(inside)])):
-        result[label] = summarise([fly_cone(t.starts_m, t.velocities_mps, t.obstacles, BARRIERS["cone"], 0.02,
-                                            prop.END_S) for t in group])
+    result = {"inside_the_envelope": summarise([fly_cone(t.starts_m, t.velocities_mps, t.obstacles, BARRIERS["cone"],
+                                                         0.02, prop.END_S) for t in inside])}
     rng = np.random.default_rng(seed)
     dense = []
     while len(dense) < max(1, cases // 2):

@@ -26,22 +26,30 @@ the envelope. Once corrected, the reference returns along the critically damped 
 is the desired trajectory again, exactly, when no row is active and it is within rejoin_m and
 rejoin_mps of it.
 
-Stated safety envelope (`SafetyEnvelope` and `collision_cone.ConeSettings`; the argument is in
-the `collision_cone` docstring):
+Stated safety envelope (the argument is in the `collision_cone` docstring; the property test
+`test/test_cone_safety_property.py` checks it on random traffic, with no excuse clause):
 
-- cone radii r_c = r̲_ij + 2e + b for a pair, r̲_ik + e + b for an obstacle (r̲ = ε_min(r_i + r_j)):
-  e is the tracking lag allowance (every aircraft within e of its corrected reference), b the
-  sampling allowance (b ≥ ½ A_rel dt² of the in-step deviation from the sampled prediction);
-- the reference uses the fraction f of the envelope, a = 0 lies in it (the aircraft can hold
-  its velocity) and its escape acceleration A is > 0;
-- neighbours' states are their corrected references at t_k (shared exactly: a receiver that
-  extrapolates (p_ref, v_ref, a_ref) as a double integrator reproduces the next state), with
-  share ½ when both run this filter; obstacles and deaf neighbours fly straight (share 1);
-- closing geometry: τ̇ = −(1 + ε) with |ε| ≤ ε_τ and p ≥ 2(1 + ε_τ); every row enters from
-  outside its activation region (at t₀ no active row has h < 0); one encounter at a time
-  (while a row recovers, every other active row has h ≥ κ A τ_on/γ).
-Inside it, d_ij ≥ r̲_ij + b and d_ik ≥ r̲_ik + b, and no QP is infeasible: the relaxed fallback
-exists for what lies outside and is counted in `status.fallbacks`.
+- r_c = r̲_ij + 2e + b for a pair and r̲_ik + e + b for an obstacle (r̲ = ε_min (r_i + r_j)): e is
+  the tracking lag allowance (every aircraft stays within e of its corrected reference: the
+  tracking controller's part), b the sampling allowance (b ≥ ½ A_rel dt² plus the O(dt²) per step
+  of the sampled condition; 0.5 m covers dt ≤ 0.05 s for paper 001's point mass);
+- the reference uses the fraction f of the envelope, and the aircraft can hold its velocity
+  (a = 0 inside the envelope, escape acceleration A > 0; a steep dive that accelerates at idle
+  is outside);
+- neighbours' states are their corrected references at t_k, shared exactly (a receiver that
+  extrapolates a broadcast (p_ref, v_ref, a_ref) as a double integrator reproduces the next
+  state while it is corrected, and to rejoin_m when it rejoins), share ½ when both run this
+  filter; obstacles and neighbours that do not avoid this aircraft fly straight (share 1);
+- every approaching body starts outside its activation region, closing speeds of encounters are
+  ≥ v_slow, relative accelerations along the relative velocity keep τ̇ within p/2 − 1 of −1,
+  and encounters come one at a time (while one row recovers, every other active row keeps
+  h_j ≥ κ A τ_j/(s_j γ)).
+Inside it, d_ij ≥ r̲_ij and d_ik ≥ r̲_ik at all times and no QP is without a solution; the relaxed
+fallback exists for what lies outside (dense simultaneous encounters, gates between obstacles)
+and is counted in `status.fallbacks`.
+
+`status` is the velocity filters' `FilterStatus`; its `barrier` is here the smallest h_k = m_k − r_c
+(m) of the last step (NaN without bodies), not the paper's dimensionless h.
 """
 from __future__ import annotations
 
@@ -235,8 +243,7 @@ class ConeReferenceCorrection:
         obstacle the disc's across the flight path (`AccelerationEnvelope.escape_mps2`)."""
         centres = np.concatenate((neighbours.centres_m, obstacles.centres_m))
         velocities = np.concatenate((neighbours.velocities_mps, np.zeros((len(obstacles), 3))))
-        escape = np.concatenate((np.full(len(neighbours), usable.escape_mps2()),
-                                 np.full(len(obstacles), usable.escape_mps2(across_only=True))))
+        escape = np.repeat([usable.escape_mps2(), usable.escape_mps2(across_only=True)], [len(neighbours), len(obstacles)])
         radii = self.envelope.cone_radii_m(self.own_radius_m, neighbours.radii_m, obstacles.radii_m)
         return self.barrier.rows(position_m - centres, velocity_mps - velocities, radii, shares, escape)
 

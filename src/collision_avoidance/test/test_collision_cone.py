@@ -136,7 +136,8 @@ def test_keep_rows_admit_straight_flight_and_no_row_enters_asking_more_than_kapp
     if h >= 0.0:
         assert bound <= 0.0  # a_i = 0 meets it
     else:
-        assert bound == pytest.approx(min(share * SETTINGS.recovery_exponent * -h / tau ** 2, escape))
+        assert bound == pytest.approx(min(share * SETTINGS.recovery_exponent * -h / tau ** 2,
+                                          0.5 * (1 + SETTINGS.demand_fraction) * escape))
         if tau >= tau_on:  # entering through the range rule, or at τ_on
             assert bound <= SETTINGS.demand_fraction * escape * (1 + 1e-12)
 
@@ -144,7 +145,7 @@ def test_keep_rows_admit_straight_flight_and_no_row_enters_asking_more_than_kapp
 def test_without_escape_acceleration_every_approaching_body_is_active():
     assert CONE.activation_time_s(10.0, 0.5, 0.0) == np.inf
     rows = CONE.rows(one([-1e5, 0, 0]), one([10.0, 0, 0]), np.array([10.0]), np.array([0.5]), np.array([0.0]))
-    assert rows.active[0] and rows.bounds[0] == 0.0  # capped at s A = 0: nothing can be asked
+    assert rows.active[0] and rows.bounds[0] == 0.0  # capped at ½(1 + κ) A = 0: nothing can be asked
 
 
 @settings(max_examples=40, deadline=None)

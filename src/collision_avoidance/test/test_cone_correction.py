@@ -77,7 +77,7 @@ def test_with_nothing_near_every_step_is_the_desired_sample_to_the_bit(samples, 
     first branch, whatever the desired samples do between steps."""
     correction = cone_filter()
     for p_d, v_d, a_d in samples:
-        v_d = v_d + np.array([100.0, 0.0, 0.0])  # a fixed-wing's velocity
+        v_d = np.array([120.0, 0.0, 0.0]) + 0.2 * v_d  # a fixed-wing's: 60-180 m/s east, within 45° of level
         behind = p_d - 50.0 * v_d / np.linalg.norm(v_d) + 5.0 * np.array([0.0, math.cos(bearing), math.sin(bearing)])
         far_ahead = p_d + 1e5 * v_d / np.linalg.norm(v_d)
         neighbours = MovingSpheres([behind], [0.5 * v_d], [RADIUS_M])  # slower, behind: receding
@@ -186,13 +186,13 @@ def box_and_row_projection(x_des, lo, hi, normal, bound) -> np.ndarray:
 
 
 @settings(max_examples=200)
-@given(st.tuples(*[st.floats(-40.0, 40.0)] * 3).map(np.array), unit_vectors, st.floats(0.0, 1.0),
+@given(st.tuples(*[st.floats(-40.0, 40.0)] * 3).map(np.array), unit_vectors, st.floats(0.0, 0.95),
        st.tuples(*[st.floats(1.0, 30.0)] * 6))
 def test_the_qp_with_the_box_and_one_row_is_the_kkt_projection(x_des, normal, reach, sides):
     """Also where the row is parallel to a box face with its bound at 0 (reach = 0, n = ±e_k)."""
     lo, hi = -np.array(sides[:3]), np.array(sides[3:])
     support = float(np.where(normal > 0.0, normal * hi, normal * lo).sum())  # max of n·x over the box
-    bound = reach * support  # a row the box can meet
+    bound = reach * support  # a row the box meets with room to spare (at reach = 1 only a corner would)
     x, outcome = AccelerationQP(4).solve(x_des, lo, hi, normal[None, :], np.array([bound]))
     assert outcome in ("solved", "reference feasible")
     np.testing.assert_allclose(x, box_and_row_projection(x_des, lo, hi, normal, bound), atol=1e-6)
@@ -225,7 +225,7 @@ def test_the_filter_with_one_neighbour_is_the_half_space_projection_of_a_des(acr
         return  # the test of nothing near covers it
     h = miss_m - cone_radius
     bound = -share * s.keep_rate_per_s * h / tau_s if h >= 0.0 else \
-        min(share * s.recovery_exponent * -h / tau_s ** 2, usable.escape_mps2())
+        min(share * s.recovery_exponent * -h / tau_s ** 2, s.demand_cap * usable.escape_mps2())
     _, _, normal = closest_approach(-neighbour_p[None, :], relative[None, :])
     expected = closed_form_single_row(a_d, normal[0], bound)
     binds = not usable.contains(wind_axes(v).T @ expected)
