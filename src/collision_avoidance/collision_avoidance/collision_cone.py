@@ -92,8 +92,9 @@ Safety argument (continuous time; sampling and tracking are the envelope's allow
 (iv) Sampling. a_ref is held over dt; between samples the motion leaves the sampled prediction by
     at most ½ A_rel dt² (A_rel ≤ 2 × 46 m/s² for paper 001's point mass at f = 0.8: 0.02 m at
     dt = 0.02 s, 0.12 m at 0.05 s), and at the samples (1) holds to O(dt²) per step; the sampling
-    allowance b (0.5 m) in r_c covers both (measured in the filter-only runs: the references come
-    no closer than r_c − 0.005 m).
+    allowance b (0.5 m) in r_c covers both (measured, filter only: at the samples the references
+    never came closer than r_c in 124 random cases at dt = 0.02 s; between samples the property
+    test's lower bound, at dt = 0.05 s, stays above r_c − 0.005 m).
 Hence d ≥ r_c − b for the corrected references, and with every aircraft within e of its
 reference, d_ij ≥ r̲_ij and d_ik ≥ r̲_ik (`cone_correction`: r_c = r̲ + 2e + b, r̲ + e + b).
 
@@ -219,8 +220,7 @@ class CollisionCone:
         s = self.settings
         numerator = s.recovery_exponent * np.asarray(share, float) * np.asarray(cone_radius_m, float)
         denominator = s.demand_fraction * np.asarray(escape_mps2, float)
-        numerator, denominator = np.broadcast_arrays(numerator, denominator)
-        return np.sqrt(np.divide(numerator, denominator, out=np.full(numerator.shape, np.inf), where=denominator > 0.0))
+        return np.where(denominator > 0.0, np.sqrt(numerator / np.where(denominator > 0.0, denominator, 1.0)), np.inf)
 
     def rows(self, offsets_m, relative_velocities_mps, cone_radius_m, share, escape_mps2) -> BarrierRows:
         """Rows n·a_i ≥ b for bodies at p = p_i − p_k with v = v_i − v_k, cone radii r_c (m),

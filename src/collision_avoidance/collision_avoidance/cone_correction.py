@@ -40,10 +40,12 @@ Stated safety envelope (the argument is in the `collision_cone` docstring; the p
   extrapolates a broadcast (p_ref, v_ref, a_ref) as a double integrator reproduces the next
   state while it is corrected, and to rejoin_m when it rejoins), share ½ when both run this
   filter; obstacles and neighbours that do not avoid this aircraft fly straight (share 1);
-- every approaching body starts outside its activation region, closing speeds of encounters are
-  ≥ v_slow, relative accelerations along the relative velocity keep τ̇ within p/2 − 1 of −1,
-  and encounters come one at a time (while one row recovers, every other active row keeps
-  h_j ≥ κ A τ_j/(s_j γ)).
+- closing speeds from v_slow = √(r_c κ A/(p/2 − 1)) (7 m/s for a pair) up to 500 m/s (two
+  aircraft at 250 m/s: tested; the argument itself has no upper limit while the recovery window
+  τ_on spans many steps, τ_on ≥ 20 dt); relative accelerations along the relative velocity small
+  enough to keep τ̇ within p/2 − 1 of −1;
+- every encounter starts outside its activation region, and encounters come one at a time
+  (while one row recovers, every other active row keeps h_j ≥ κ A τ_j/(s_j γ)).
 Inside it, d_ij ≥ r̲_ij and d_ik ≥ r̲_ik at all times and no QP is without a solution; the relaxed
 fallback exists for what lies outside (dense simultaneous encounters, gates between obstacles)
 and is counted in `status.fallbacks`.
@@ -54,7 +56,7 @@ and is counted in `status.fallbacks`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -234,7 +236,8 @@ class ConeReferenceCorrection:
         low = min(max(usable.along_min_mps2, -e.airspeed_rate_per_s * (speed_mps - e.min_airspeed_mps)),
                   usable.along_max_mps2)
         high = max(min(usable.along_max_mps2, e.airspeed_rate_per_s * (e.max_airspeed_mps - speed_mps)), low)
-        return replace(usable, along_min_mps2=low, along_max_mps2=high)
+        return AccelerationEnvelope(low, high, usable.normal_min_mps2, usable.normal_max_mps2, usable.lateral_max_mps2,
+                                    usable.max_bank_rad, usable.lift_gravity_mps2)
 
     def rows(self, position_m, velocity_mps, usable: AccelerationEnvelope, neighbours: MovingSpheres,
              obstacles: Spheres, shares: np.ndarray) -> BarrierRows:

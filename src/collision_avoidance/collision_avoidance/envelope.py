@@ -25,7 +25,7 @@ its numbers and fills them in (collision_avoidance does not import the plant).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -97,10 +97,9 @@ class AccelerationEnvelope:
         wedge's apex moves with it (|a_l| ≤ tan φ_max (a_n + f g cos γ)), so f·P ⊂ P as 0 ∈ P."""
         if not 0.0 < fraction <= 1.0:
             raise ValueError(f"fraction = {fraction}: expected 0 < f ≤ 1")
-        return replace(self, along_min_mps2=fraction * self.along_min_mps2, along_max_mps2=fraction * self.along_max_mps2,
-                       normal_min_mps2=fraction * self.normal_min_mps2, normal_max_mps2=fraction * self.normal_max_mps2,
-                       lateral_max_mps2=fraction * self.lateral_max_mps2,
-                       lift_gravity_mps2=fraction * self.lift_gravity_mps2)
+        return AccelerationEnvelope(fraction * self.along_min_mps2, fraction * self.along_max_mps2,
+                                    fraction * self.normal_min_mps2, fraction * self.normal_max_mps2,
+                                    fraction * self.lateral_max_mps2, self.max_bank_rad, fraction * self.lift_gravity_mps2)
 
     def box(self) -> tuple[np.ndarray, np.ndarray]:
         """(lo, hi) of (a_t, a_n, a_l)."""

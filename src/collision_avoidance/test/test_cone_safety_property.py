@@ -11,10 +11,11 @@ reference perfectly, or (half the cases) as a double integrator under paper 001'
 
 The stated envelope (`cone_correction` and `collision_cone` docstrings) is checked on the desired
 trajectories before anything flies (`inside_the_envelope`), never on the outcome:
-- every approaching body is outside its activation region at t = 0 (τ₀ > τ_on + 1 s);
-- one encounter at a time: per aircraft, the bodies its desired line comes within
-  r_c + h_sep + D_i + D_k of (h_sep = κ A τ_on/(s γ), D the deviation each aircraft's own
-  encounters may cause, 1.5 s r_c per encounter) have disjoint windows [T − τ_on − 1, T + 1];
+- encounters: per aircraft, the bodies its desired line comes within r_c + h_sep + D_i + D_k of
+  (h_sep = κ A τ_on/(s γ), D the deviation each aircraft's own encounters may cause, 1.5 s r_c
+  per encounter; every other body keeps h ≥ h_sep, so its row admits a = 0 with that margin);
+- every encounter starts outside its activation region (its closest approach T > τ_on + 1 s);
+- one encounter at a time: an aircraft's encounters have disjoint windows [T − τ_on − 1, T + 1];
 - closing speeds of those encounters ≥ v_slow = √(r_c κ A/(p/2 − 1));
 - sampling dt = 0.05 s: b = 0.5 m ≥ ½ A_rel dt² (A_rel ≤ 2 × 58 m/s²); lag allowance e = 2 m,
   and the PD tracker keeps every aircraft within it (asserted: it is the tracker's part).
