@@ -29,9 +29,9 @@ Collision-cone filter (`cone_correction.ConeReferenceCorrection`, the accelerati
 the same two measurements. Per aircraft: one aircraft east at 200 m/s wants 3 m/s² to its right,
 into m = 1, 4, 16, 64 neighbours flying west at 150 m/s, 450-750 m ahead, 0.5-8 m to its right and
 ±3 m in height (a new such encounter every second): every row is active (time to go below
-τ_on), recovers and points left, so the QP is feasible and binds. The problems (m barrier rows, 2 bank rows and the wind-axis box) of the steps
-that need a solve are recorded once and replayed to `AccelerationQP` warm and cold; `correct` is
-timed over the flight. Centralised: N = 5, 20, 50 point masses in a 2 km ball, at least 200 m
+τ_on), recovers and points left, so the QP is feasible and binds. The problems (m barrier rows,
+2 bank rows and the wind-axis box) of the steps that need a solve are recorded once and replayed
+to `AccelerationQP` warm and cold; `correct` is timed over the flight. Centralised: N = 5, 20, 50 point masses in a 2 km ball, at least 200 m
 apart, converging at 200 m/s on points within 100 m of the centre; one QP over all 3N wind-axis
 accelerations with every aircraft's box and bank rows and one row per pair, q̂ᵀ(R_i x_i − R_j x_j)
 ≥ b_ij (the whole pair, s = 1, with both escape accelerations), rows of pairs outside their

@@ -133,6 +133,9 @@ EAST = np.array([1.0, 0.0, 0.0])
 EXACT_COURSE = 1e-9
 """A miss distance below this fraction of the range (or of 1 m) is an exact collision course:
 q/m has no reliable direction there and the convention decides the side."""
+CLOSEST_APPROACH_S = 1e-9
+"""Time to go below which a body is at its closest approach: τ is held there, so that τ² does not
+underflow (the recovery demand is at its cap long before)."""
 
 
 @dataclass(frozen=True)
@@ -232,7 +235,8 @@ class CollisionCone:
         ranges = np.sqrt(np.einsum("ij,ij->i", p, p))
         active = (tau > 0.0) & ((tau <= self.activation_time_s(cone_radius_m, share, escape_mps2))
                                 | (ranges <= s.near_range_factor * cone_radius_m))
-        tau_safe = np.where(tau > 0.0, tau, 1.0)
+        tau_safe = np.where(tau > 0.0, np.maximum(tau, CLOSEST_APPROACH_S), 1.0)
         keep = -share * s.keep_rate_per_s * h / tau_safe
-        recover = np.minimum(share * s.recovery_exponent * -h / tau_safe ** 2, s.demand_cap * np.asarray(escape_mps2, float))
+        recover = np.minimum(share * s.recovery_exponent * -h / tau_safe ** 2,
+                             s.demand_cap * np.asarray(escape_mps2, float))
         return BarrierRows(active, h, normals, np.where(h >= 0.0, keep, recover))

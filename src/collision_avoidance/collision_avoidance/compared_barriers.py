@@ -43,7 +43,8 @@ class TayalCone:
         p = np.asarray(offsets_m, dtype=float).reshape(-1, 3)
         v = np.asarray(relative_velocities_mps, dtype=float).reshape(-1, 3)
         speed = _norms(v)
-        root = np.sqrt(np.maximum(np.einsum("ij,ij->i", p, p) - np.asarray(cone_radius_m) ** 2, ROOT_FLOOR ** 2))
+        root = np.sqrt(np.maximum(np.einsum("ij,ij->i", p, p) - np.asarray(cone_radius_m) ** 2,
+                                  ROOT_FLOOR ** 2))
         along = np.einsum("ij,ij->i", p, v)
         h = along + speed * root
         gradient_v = p + (root / np.where(speed > 0.0, speed, 1.0))[:, None] * v

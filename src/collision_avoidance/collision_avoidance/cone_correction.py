@@ -246,15 +246,16 @@ class ConeReferenceCorrection:
         obstacle the disc's across the flight path (`AccelerationEnvelope.escape_mps2`)."""
         centres = np.concatenate((neighbours.centres_m, obstacles.centres_m))
         velocities = np.concatenate((neighbours.velocities_mps, np.zeros((len(obstacles), 3))))
-        escape = np.repeat([usable.escape_mps2(), usable.escape_mps2(across_only=True)], [len(neighbours), len(obstacles)])
+        escape = np.repeat([usable.escape_mps2(), usable.escape_mps2(across_only=True)],
+                           [len(neighbours), len(obstacles)])
         radii = self.envelope.cone_radii_m(self.own_radius_m, neighbours.radii_m, obstacles.radii_m)
         return self.barrier.rows(position_m - centres, velocity_mps - velocities, radii, shares, escape)
 
     @staticmethod
     def qp_box(usable: AccelerationEnvelope) -> tuple[np.ndarray, np.ndarray]:
-        """The envelope's box for the QP (wind axes). A lower normal bound at the bank wedge's apex is implied
-        by the wedge and left out: three constraints through one edge make a degenerate vertex,
-        on which OSQP converges slowly, exactly where a push-over at zero lift is the answer."""
+        """The envelope's box for the QP (wind axes). A lower normal bound at the bank wedge's apex
+        is implied by the wedge and left out: three constraints through one edge make a degenerate
+        vertex, on which OSQP converges slowly, exactly where a push-over at zero lift is the answer."""
         lo, hi = usable.box()
         if usable.has_bank_wedge and lo[1] <= -usable.lift_gravity_mps2:
             lo[1] = -np.inf

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from collision_avoidance import (BarrierSettings, KinematicLimits, ReferenceCorrection, SafetyFilter, SafetyMargins,
                                  Spheres, closed_form_single_row)
-from collision_avoidance.collision_cone import CollisionCone, ConeSettings, closest_approach
+from collision_avoidance.collision_cone import ConeSettings, closest_approach
 from collision_avoidance.cone_correction import (AccelerationQP, ConeReferenceCorrection, MovingSpheres, ReturnGains,
                                                  SafetyEnvelope)
 from collision_avoidance.envelope import AccelerationEnvelope, wind_axes

@@ -122,7 +122,7 @@ def traffic(draw) -> Traffic:
     velocities = np.array([s * h for s, h in zip(speeds, headings)])
     centres, radii = [], []
     free = [i for i in range(n) if 1 not in busy[i]]
-    for _ in range(draw(st.integers(0, min(2, len(free))))):
+    for _ in range(min(len(free), draw(st.sampled_from([1, 2, 0])))):
         target = draw(st.sampled_from(free))
         free.remove(target)
         at_s = draw(st.floats(*OBSTACLE_SLOT_S))
