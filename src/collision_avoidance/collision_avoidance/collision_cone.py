@@ -93,7 +93,7 @@ Safety argument (continuous time; sampling and tracking are the envelope's allow
     at most ½ A_rel dt² (A_rel ≤ 2 × 46 m/s² for paper 001's point mass at f = 0.8: 0.02 m at
     dt = 0.02 s, 0.12 m at 0.05 s), and at the samples (1) holds to O(dt²) per step; the sampling
     allowance b (0.5 m) in r_c covers both (measured, filter only: at the samples the references
-    never came closer than r_c in 124 random cases at dt = 0.02 s; between samples the property
+    never came closer than r_c in 105 random cases at dt = 0.02 s; between samples the property
     test's lower bound, at dt = 0.05 s, stays above r_c − 0.005 m).
 Hence d ≥ r_c − b for the corrected references, and with every aircraft within e of its
 reference, d_ij ≥ r̲_ij and d_ik ≥ r̲_ik (`cone_correction`: r_c = r̲ + 2e + b, r̲ + e + b).
