@@ -36,7 +36,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "src" / "collision_avoidance" / "test"))
 
-from collision_avoidance import (BarrierSettings, KinematicLimits, ReferenceCorrection, SafetyFilter,  # noqa: E402
+from collision_avoidance import (BarrierSettings, ReferenceLimits, ReferenceCorrection, SafetyFilter,  # noqa: E402
                                  SafetyMargins, Spheres)
 from collision_avoidance.collision_cone import CollisionCone, ConeSettings  # noqa: E402
 from collision_avoidance.compared_barriers import BrakingBarrier, TayalCone  # noqa: E402
@@ -103,7 +103,7 @@ def fly_cone(starts, velocities, obstacles: Spheres, barrier, dt_s: float, durat
 
 def apf_cbf_filter(max_rows: int, velocity, min_airspeed_mps: float = 190.0) -> SafetyFilter:
     """paper001_formation.yaml's APF-CBF filter."""
-    return SafetyFilter(RADIUS_M, KinematicLimits(260.0, min_airspeed_mps, 40.0, 0.02),
+    return SafetyFilter(RADIUS_M, ReferenceLimits(260.0, min_airspeed_mps, 40.0, 0.02),
                         BarrierSettings(SafetyMargins(3.0, 5.0), delta=0.3, decay_rate_per_s=1.0,
                                         obstacle_margins=SafetyMargins(3.0, 30.0), obstacle_delta=0.1),
                         max_rows=max_rows, initial_velocity_mps=velocity)

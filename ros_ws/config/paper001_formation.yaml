@@ -115,6 +115,9 @@ collision_avoidance:                    # derives the safety distance: r_min of 
     decay_rate_per_s: 1.0               # gamma of alpha(h) = gamma h
   apf:
     gain_m4ps: 300000000.0              # FIRAS gain: the least of 1e7, 3e7, 1e8, 2e8, 3e8 that clears the obstacle
+  cone_cbf:                             # --avoidance cone_cbf: the barrier that stays feasible (README, "Safety at 200 m/s")
+    reference_fraction: 0.8             # f: the reference uses 80 % of the acceleration envelope, the tracker the rest
+    lag_allowance_m: 3.0                # e: every aircraft within 3 m of its corrected reference (measured, see README)
 communication:
   trigger:
     policy: dynamic

@@ -23,8 +23,14 @@ admit a = 0 in between.
 Algorithm 1's first branch holds to the bit: while no row is active the reference is the desired
 trajectory itself, and it stays so while the desired acceleration already satisfies every row and
 the envelope. Once corrected, the reference returns along the critically damped k_p, k_v law and
-is the desired trajectory again, exactly, when no row is active and it is within rejoin_m and
-rejoin_mps of it.
+is the desired trajectory again, exactly, when it is within rejoin_m and rejoin_mps of it and the
+desired acceleration satisfies every row (so also in a formation whose rows stay active, their
+aircraft closer than their activation range but clear of each other's cones).
+
+While the barrier does not act (no row asks for more than the return law's acceleration), the
+correction c = (p_ref − p_d, v_ref − v_d) follows the return law alone, c̈ + k_v ċ + k_p c = 0:
+a neighbour that knows c at t_k predicts it (`predicted_correction`) instead of being told each
+step; `acting` says when it must be told.
 
 Stated safety envelope (the argument is in the `collision_cone` docstring; the property test
 `test/test_cone_safety_property.py` checks it on random traffic, with no excuse clause):
@@ -62,7 +68,7 @@ from typing import Optional
 import numpy as np
 
 from .collision_cone import BarrierRows, CollisionCone
-from .correction import CorrectedReference
+from .correction import CorrectedReference, OwnState
 from .envelope import AccelerationEnvelope, wind_axes
 from .potentials import Spheres
 from .safety_qp import (FALLBACK, PASS_THROUGH, REFERENCE_FEASIBLE, RELAXATION_WEIGHT, FilterStatus, VelocityQP,
@@ -185,6 +191,11 @@ class ConeReferenceCorrection:
         self._relaxed = AccelerationQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
         self._state: Optional[tuple[np.ndarray, np.ndarray]] = None  # (p_ref, v_ref)(t_k) while corrected
 
+    def correct_for(self, own: OwnState, desired, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
+        """Algorithm 1's common call: the reference filter protects the reference's own state, so of
+        the aircraft it reads only the acceleration envelope."""
+        return self.correct(desired, own.envelope, neighbours, obstacles, neighbour_shares)
+
     def correct(self, desired, envelope: AccelerationEnvelope, neighbours: MovingSpheres, obstacles: Spheres,
                 neighbour_shares=None) -> CorrectedReference:
         """The corrected reference at t_k. desired: the desired sample (position_m, velocity_mps,
@@ -205,8 +216,8 @@ class ConeReferenceCorrection:
         self.status.steps += 1
         self.status.barrier = float(rows.barrier.min()) if len(rows.barrier) else float("nan")
         active = rows.active
-        if not active.any() and (on_desired or (np.linalg.norm(p_d - p) < self.gains.rejoin_m
-                                                and np.linalg.norm(v_d - v) < self.gains.rejoin_mps)):
+        close = np.linalg.norm(p_d - p) < self.gains.rejoin_m and np.linalg.norm(v_d - v) < self.gains.rejoin_mps
+        if not active.any() and (on_desired or close):
             return self._desired(p_d, v_d, a_d, PASS_THROUGH)
         a_des = a_d + self.gains.velocity_per_s * (v_d - v) + self.gains.position_per_s2 * (p_d - p)
         axes = wind_axes(v)
@@ -215,7 +226,7 @@ class ConeReferenceCorrection:
         normals = np.vstack((rows.normals[active] @ axes, wedge_normals))
         bounds = np.concatenate((rows.bounds[active], wedge_bounds))
         x, outcome = self._qp.solve(axes.T @ a_des, lo, hi, normals, bounds)
-        if outcome == REFERENCE_FEASIBLE and on_desired:
+        if outcome == REFERENCE_FEASIBLE and (on_desired or close):
             return self._desired(p_d, v_d, a_d, REFERENCE_FEASIBLE)
         if outcome != REFERENCE_FEASIBLE:
             self.status.solves += 1
@@ -225,6 +236,22 @@ class ConeReferenceCorrection:
         self.status.last = outcome
         self._state = (p + v * self.step_s + 0.5 * self.step_s ** 2 * a_ref, v + a_ref * self.step_s)
         return CorrectedReference(p, v, a_ref, True)
+
+    @property
+    def acting(self) -> bool:
+        """The barrier changed the acceleration at the last step (a QP solve or a fallback): the
+        reference then departs from what `predicted_correction` foresees."""
+        last = self.status.last
+        return last != PASS_THROUGH and last != REFERENCE_FEASIBLE and last != "none"
+
+    def predicted_correction(self, position_m, velocity_mps, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(c, ċ) τ after (c, ċ) = (position_m, velocity_mps) under the return law alone: per axis the
+        linear system x' = [[0, 1], [−k_p, −k_v]] x, its matrix exponential applied exactly."""
+        from scipy.linalg import expm
+
+        transition = expm(np.array([[0.0, 1.0], [-self.gains.position_per_s2, -self.gains.velocity_per_s]]) * tau_s)
+        c, c_dot = np.asarray(position_m, float), np.asarray(velocity_mps, float)
+        return transition[0, 0] * c + transition[0, 1] * c_dot, transition[1, 0] * c + transition[1, 1] * c_dot
 
     def usable_envelope(self, envelope: AccelerationEnvelope, velocity_mps) -> AccelerationEnvelope:
         """f·P with the along-track bounds tightened by the airspeed conditions (module docstring);

@@ -10,6 +10,7 @@
       return_gain_per_s: 0.5          # k_r of Algorithm 1's return to p_d
       apf_cbf: {pair_delta: 0.3, obstacle_delta: 0.1, decay_rate_per_s: 1.0}
       apf: {gain_m4ps: 2.0e8}
+      cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0}
 
 Only the parameters of the method in use are required; `--avoidance` may switch to another
 method whose section is given. With method `none` the radius and margins still define r̲, which
@@ -22,6 +23,8 @@ from typing import Annotated, Literal, Optional, get_args
 from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
 
 from .apf import ApfFilter
+from .collision_cone import CollisionCone, ConeSettings
+from .cone_correction import ConeReferenceCorrection, ReturnGains, SafetyEnvelope
 from .correction import PassThroughFilter, ReferenceCorrection
 from .potentials import SafetyMargins
 from .safety_qp import BarrierSettings, ReferenceLimits, SafetyFilter
@@ -35,7 +38,7 @@ class Config(BaseModel):
 
 
 Vector3 = Annotated[tuple[float, float, float], Strict(False)]
-Method = Literal["apf_cbf", "apf", "none"]
+Method = Literal["apf_cbf", "apf", "cone_cbf", "none"]
 METHODS: tuple[str, ...] = get_args(Method)
 
 
@@ -87,6 +90,20 @@ class ApfConfig(Config):
     gain_m4ps: float = Field(gt=0.0, description="FIRAS gain k of U = ½ k (1/d − 1/d₀)² (m⁴/s)")
 
 
+class ConeCbfConfig(Config):
+    """The collision-cone barrier deciding the corrected reference's acceleration (`cone_correction`),
+    within the aircraft's acceleration envelope; its safety envelope is stated in that module."""
+
+    reference_fraction: float = Field(0.8, gt=0.0, le=1.0, description="f: the part of the acceleration envelope the reference may use")
+    lag_allowance_m: float = Field(ge=0.0, description="e: how far every aircraft may lag behind its corrected reference (m)")
+    sampling_allowance_m: float = Field(0.5, ge=0.0, description="b: the sampled condition's allowance (m; 0.5 covers dt ≤ 0.05 s)")
+    max_airspeed_mps: float = Field(1.0e9, gt=0.0, description="the reference's airspeed ceiling (m/s; its floor is reference_limits.min_airspeed_mps)")
+    airspeed_rate_per_s: float = Field(1.0, gt=0.0, description="γ_V of the airspeed barrier conditions (1/s)")
+    return_position_per_s2: float = Field(0.0625, gt=0.0, description="k_p of the return to p_d (1/s²)")
+    return_velocity_per_s: float = Field(0.5, gt=0.0, description="k_v of the return to p_d (1/s)")
+    keep_rate_per_s: float = Field(4.0, gt=0.0, description="γ of the barrier's keep side (1/s)")
+
+
 class AvoidanceConfig(Config):
     method: Method = Field(description="the reference correction (--avoidance overrides it)")
     aircraft_radius_m: float = Field(gt=0.0, description="r_i of every aircraft (m)")
@@ -96,6 +113,7 @@ class AvoidanceConfig(Config):
     return_gain_per_s: float = Field(gt=0.0, description="k_r: how fast the corrected reference returns to p_d (1/s)")
     apf_cbf: Optional[ApfCbfConfig] = Field(None, description="the APF-CBF safety QP of paper 001 §3.2")
     apf: Optional[ApfConfig] = Field(None, description="the plain APF baseline of paper 001 Fig. 12-13")
+    cone_cbf: Optional[ConeCbfConfig] = Field(None, description="the collision-cone barrier on the reference's acceleration")
 
     @model_validator(mode="after")
     def _method_has_parameters(self):
@@ -134,10 +152,18 @@ class AvoidanceConfig(Config):
         """r̄_ij = ε_max (r_i + r_j)."""
         return self.pair_margins.eps_max * 2.0 * self.aircraft_radius_m
 
-    def build(self, step_s: float, initial_velocity_mps, neighbour_count: int, obstacle_count: int) -> ReferenceCorrection:
+    @property
+    def decides_acceleration(self) -> bool:
+        """The method corrects the reference at the acceleration level, protecting its neighbours'
+        corrected references: they must be shared exactly while corrected."""
+        return self.method == "cone_cbf"
+
+    def build(self, step_s: float, initial_velocity_mps, neighbour_count: int, obstacle_count: int):
         """Algorithm 1 around the filter of the method in use."""
         if self.method == "none":
             return unfiltered_correction(step_s)
+        if self.method == "cone_cbf":
+            return self._cone(step_s, neighbour_count + obstacle_count)
         limits = self.reference_limits.limits(step_s)
         if self.method == "apf_cbf":
             p = self.apf_cbf
@@ -148,6 +174,16 @@ class AvoidanceConfig(Config):
             velocity_filter = ApfFilter(self.aircraft_radius_m, limits, self.pair_margins.margins, self.apf.gain_m4ps,
                                         initial_velocity_mps, self.obstacle_margins.margins)
         return ReferenceCorrection(velocity_filter, step_s, self.return_gain_per_s)
+
+
+    def _cone(self, step_s: float, max_rows: int) -> ConeReferenceCorrection:
+        p = self.cone_cbf
+        envelope = SafetyEnvelope(self.pair_margins.eps_min, self.obstacle_margins.eps_min, p.reference_fraction, p.lag_allowance_m,
+                                  p.sampling_allowance_m, self.reference_limits.min_airspeed_mps, p.max_airspeed_mps,
+                                  p.airspeed_rate_per_s)
+        return ConeReferenceCorrection(self.aircraft_radius_m, envelope, step_s, max_rows,
+                                       CollisionCone(ConeSettings(keep_rate_per_s=p.keep_rate_per_s)),
+                                       ReturnGains(p.return_position_per_s2, p.return_velocity_per_s))
 
 
 UNFILTERED_RETURN_PER_S = 1.0

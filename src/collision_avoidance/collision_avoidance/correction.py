@@ -27,6 +27,17 @@ from .safety_qp import PASS_THROUGH, FilterStatus, positive_finite
 
 
 @dataclass(frozen=True)
+class OwnState:
+    """What Algorithm 1 may need of the aircraft it corrects the reference of: its measured position
+    and velocity (m, m/s, ENU) and, for a filter that decides the acceleration, its acceleration
+    envelope now (`envelope.AccelerationEnvelope`, from the plant; None where no filter reads it)."""
+
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    envelope: object = None
+
+
+@dataclass(frozen=True)
 class CorrectedReference:
     position_m: np.ndarray
     velocity_mps: np.ndarray
@@ -59,6 +70,15 @@ class ReferenceCorrection:
         self.rejoin_m = positive_finite(rejoin_m, "rejoin_m", "a positive distance (m)")
         self._position_m: np.ndarray | None = None  # p_ref(t_k) while corrected, else None (on p_d)
         self._velocity_mps: np.ndarray | None = None  # v_ref of the previous call (v_d there while on p_d)
+
+    @property
+    def status(self):
+        return self.filter.status
+
+    def correct_for(self, own: OwnState, desired, neighbours: Spheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
+        """Algorithm 1's common call (see `cone_correction.ConeReferenceCorrection.correct_for`); the
+        velocity filters read the neighbours' positions only."""
+        return self.correct(own.position_m, desired, Spheres(neighbours.centres_m, neighbours.radii_m), obstacles, neighbour_shares)
 
     def correct(self, position_m, desired, neighbours: Spheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
         """`desired`: the desired trajectory's sample at t_k (position_m, velocity_mps, acceleration_mps2);

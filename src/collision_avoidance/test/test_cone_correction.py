@@ -14,7 +14,7 @@ import pytest
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
-from collision_avoidance import (BarrierSettings, KinematicLimits, ReferenceCorrection, SafetyFilter, SafetyMargins,
+from collision_avoidance import (BarrierSettings, ReferenceLimits, ReferenceCorrection, SafetyFilter, SafetyMargins,
                                  Spheres, closed_form_single_row)
 from collision_avoidance.collision_cone import ConeSettings, closest_approach
 from collision_avoidance.cone_correction import (AccelerationQP, ConeReferenceCorrection, MovingSpheres, ReturnGains,
@@ -283,7 +283,7 @@ STEPS = 1500  # 30 s at 200 m/s: 15 s to the obstacle, 15 s past it
 def apf_cbf_fallbacks(y_m: float, z_m: float) -> int:
     """paper001_formation.yaml's APF-CBF filter (δ 0.3/0.1, ε 3/5 and 3/30, γ = 1, 40 m/s² box,
     190-260 m/s, k_r = 0.5) flying its own reference."""
-    safety = SafetyFilter(RADIUS_M, KinematicLimits(260.0, 190.0, 40.0, DT_S),
+    safety = SafetyFilter(RADIUS_M, ReferenceLimits(260.0, 190.0, 40.0, DT_S),
                           BarrierSettings(SafetyMargins(3.0, 5.0), delta=0.3, decay_rate_per_s=1.0,
                                           obstacle_margins=SafetyMargins(3.0, 30.0), obstacle_delta=0.1),
                           max_rows=1, initial_velocity_mps=[200.0, 0.0, 0.0])

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -13,14 +13,19 @@ MAX_PLAUSIBLE_SPEED_MPS = 1000.0
 @dataclass(frozen=True)
 class Correction:
     """How far the sender's corrected reference (Algorithm 1) is from its desired trajectory:
-    p_ref − p_d (m) and v_ref − v_d (m/s), ENU. Zero while it avoids nothing."""
+    p_ref − p_d (m), v_ref − v_d (m/s) and a_ref − a_d (m/s²), ENU. Zero while it avoids nothing."""
 
     position_m: np.ndarray
     velocity_mps: np.ndarray
+    acceleration_mps2: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @classmethod
     def none(cls) -> Correction:
-        return cls(np.zeros(3), np.zeros(3))
+        return cls(np.zeros(3), np.zeros(3), np.zeros(3))
+
+    @property
+    def active(self) -> bool:
+        return bool(np.any(self.position_m) or np.any(self.velocity_mps) or np.any(self.acceleration_mps2))
 
 
 NO_CORRECTION = Correction.none()
@@ -47,7 +52,7 @@ class ReportRejected(ValueError):
 
 def validate_report(report: BroadcastReport) -> BroadcastReport:
     values = [report.stamp_s, *report.position_m, *report.velocity_mps, *report.correction.position_m,
-              *report.correction.velocity_mps]
+              *report.correction.velocity_mps, *report.correction.acceleration_mps2]
     if not all(math.isfinite(v) for v in values):
         raise ReportRejected(f"report {report.seq} from {report.sender} has a non-finite field")
     speed = float(np.linalg.norm(report.velocity_mps))

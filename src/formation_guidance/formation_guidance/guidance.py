@@ -23,7 +23,7 @@ from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
-from collision_avoidance import CorrectedReference, ReferenceCorrection, Spheres
+from collision_avoidance import CorrectedReference, MovingSpheres, OwnState, Spheres
 from event_comm import Correction
 
 from .references import Reference
@@ -37,12 +37,17 @@ without observer); True when the aircraft broadcasts."""
 class FormationGuidance:
     """neighbour_shares: the part of each pair's barrier this aircraft takes (½ when the neighbour
     hears it too, else 1). observer: None for a controller without disturbance estimate (ŵ = 0).
-    sampled_errors: eq. 40 on the own errors of the last broadcast (see the module docstring)."""
+    sampled_errors: eq. 40 on the own errors of the last broadcast (see the module docstring).
+    protects_references: the correction is the acceleration-level one, which needs the aircraft's
+    acceleration envelope and protects the neighbours' corrected references: they are
+    reconstructed from their broadcasts (their desired trajectory plus the correction they carry,
+    extrapolated as the double integrator the reference is), or are their desired trajectory
+    itself while they correct nothing."""
 
     def __init__(self, plant, reference: Reference, neighbour_references: Mapping[str, Reference],
                  neighbour_weights: Mapping[str, float], neighbour_shares: Mapping[str, float], neighbour_radius_m: float,
-                 tracker: SlidingModeTracker, correction: ReferenceCorrection, obstacles: Spheres, observer, step_s: float,
-                 sampled_errors: bool = False):
+                 tracker: SlidingModeTracker, correction, obstacles: Spheres, observer, step_s: float,
+                 sampled_errors: bool = False, protects_references: bool = False):
         self.plant = plant
         self.reference = reference
         self.neighbour_references = dict(neighbour_references)
@@ -55,6 +60,7 @@ class FormationGuidance:
         self.observer = observer
         self.step_s = step_s
         self.sampled_errors = sampled_errors
+        self.protects_references = protects_references
         self.held_errors: Optional[tuple[np.ndarray, np.ndarray]] = None
         self.last_reference: Optional[CorrectedReference] = None
 
@@ -65,9 +71,12 @@ class FormationGuidance:
     def command(self, t: float, state: np.ndarray, neighbours: Sequence, broadcast: Broadcast) -> np.ndarray:
         own = self.plant.kinematics(state)
         desired = self.reference.sample(t)
-        reference = self.correction.correct(own.position_m, desired, self._bodies(neighbours), self.obstacles,
-                                            [self.neighbour_shares[n.sender] for n in neighbours])
-        correction = Correction(reference.position_m - desired.position_m, reference.velocity_mps - desired.velocity_mps)
+        envelope = self.plant.acceleration_envelope(state) if self.protects_references else None
+        reference = self.correction.correct_for(OwnState(own.position_m, own.velocity_mps, envelope), desired,
+                                                self._bodies(t, neighbours), self.obstacles,
+                                                [self.neighbour_shares[n.sender] for n in neighbours])
+        correction = Correction(reference.position_m - desired.position_m, reference.velocity_mps - desired.velocity_mps,
+                                reference.acceleration_mps2 - desired.acceleration_mps2)
         errors = (own.position_m - reference.position_m, own.velocity_mps - reference.velocity_mps)
         fired = broadcast(correction, None if self.observer is None else self.disturbance_estimate)
         if fired or not self.sampled_errors or self.held_errors is None:
@@ -81,9 +90,24 @@ class FormationGuidance:
         self.last_reference = reference
         return command
 
-    def _bodies(self, neighbours: Sequence) -> Spheres:
-        centres = np.array([n.position_m for n in neighbours], dtype=float).reshape(-1, 3)
-        return Spheres(centres, np.full(len(centres), self.neighbour_radius_m))
+    def _bodies(self, t: float, neighbours: Sequence) -> MovingSpheres:
+        """The neighbours the filter keeps clear of: as estimated, or their corrected references."""
+        states = [self._neighbour_reference(t, n) if self.protects_references else (n.position_m, n.velocity_mps) for n in neighbours]
+        return MovingSpheres(np.array([p for p, _ in states], dtype=float).reshape(-1, 3),
+                             np.array([v for _, v in states], dtype=float).reshape(-1, 3), np.full(len(states), self.neighbour_radius_m))
+
+    def _neighbour_reference(self, t: float, n) -> tuple[np.ndarray, np.ndarray]:
+        """(p_ref, v_ref) of a neighbour at t from its last broadcast, age τ: p_d(t_k) + c plus the
+        double integrator's τ (v_d + c_v) + ½τ² (a_d + c_a); p_d(t) while it corrected nothing."""
+        trajectory = self.neighbour_references[n.sender]
+        c = n.correction
+        if not c.active:
+            desired = trajectory.sample(t)
+            return desired.position_m, desired.velocity_mps
+        tau = n.age_s
+        then = trajectory.sample(t - tau)
+        velocity, acceleration = then.velocity_mps + c.velocity_mps, then.acceleration_mps2 + c.acceleration_mps2
+        return then.position_m + c.position_m + velocity * tau + 0.5 * acceleration * tau**2, velocity + acceleration * tau
 
     def _neighbour_errors(self, t: float, neighbours: Sequence) -> list[NeighbourError]:
         errors = []
@@ -95,7 +119,7 @@ class FormationGuidance:
 
     def diagnostics(self) -> dict[str, object]:
         """Reference-correction and observer state for /uavK/diagnostics."""
-        status = self.correction.filter.status
+        status = self.correction.status
         w_hat = self.disturbance_estimate
         out = {"filter_steps": status.steps, "pass_throughs": status.pass_throughs, "qp_solves": status.solves,
                "qp_fallbacks": status.fallbacks, "filter_last": status.last, "barrier": status.barrier,

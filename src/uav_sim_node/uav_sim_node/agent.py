@@ -82,7 +82,8 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     comm = scenario.communication
     in_neighbours = [s for s, _ in comm.in_edges[aircraft_id]]
     own_estimate = estimator_named(comm.estimator, scenario.desired_trajectory(spec.id))
-    gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate))
+    shares_references = scenario.avoidance is not None and scenario.avoidance.decides_acceleration
+    gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate), send_while_corrected=shares_references)
     neighbours = NeighbourTable(in_neighbours, {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s in in_neighbours})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
 
@@ -117,4 +118,5 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
                         np.array([o.radius_m for o in scenario.obstacles]))
     return FormationGuidance(plant, scenario.desired_trajectory(spec.id), _neighbour_references(scenario, spec.id), dict(in_edges),
                              shares, radius_m, guidance.tracker(comm.pinning[spec.id]), correction, obstacles,
-                             guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s, guidance.sampled_errors)
+                             guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s, guidance.sampled_errors,
+                             protects_references=avoidance is not None and avoidance.decides_acceleration)

@@ -19,6 +19,8 @@ from typing import Callable, Protocol
 
 import numpy as np
 
+from collision_avoidance import AccelerationEnvelope
+
 from .frames import course_to_yaw, velocity_from_course, wrap_angle, yaw_to_course
 
 GRAVITY_MPS2 = 9.8  # paper 001, §4: g = 9.8 m/s²
@@ -106,6 +108,13 @@ class PointMassPlant:
     def initial_state(self, position_m, airspeed_mps, yaw_rad, flight_path_rad=0.0) -> np.ndarray:
         x, y, z = position_m
         return np.array([airspeed_mps, flight_path_rad, yaw_rad, x, y, z], dtype=float)
+
+    def acceleration_envelope(self, state: np.ndarray) -> AccelerationEnvelope:
+        """The accelerations this aircraft can fly now, in the wind axes of its velocity (thrust and
+        drag along it, lift up to n_max g within the bank limit across it), for the
+        acceleration-level safety filter; lift is never negative there (see `AccelerationEnvelope`)."""
+        return AccelerationEnvelope.point_mass(self.mass_kg, self.drag_n(state[0]), self.limits.max_thrust_n, self.limits.max_load_factor,
+                                               self.limits.max_bank_rad, state[1], GRAVITY_MPS2)
 
     def unmodelled_drag_mps2(self, airspeed_mps: float) -> float:
         """ε D(V)/m: the deceleration the model does not know of (m/s²)."""

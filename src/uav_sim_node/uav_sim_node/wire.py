@@ -81,12 +81,13 @@ def state_message(aircraft_id: str, t_s: float, kin: Kinematics, msg: Odometry |
     return odometry(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad, msg)
 
 
-CORRECTION_SLOTS = slice(0, 6)
+CORRECTION_SLOTS = slice(0, 9)
 """Where a broadcast carries the sender's reference correction (p_ref − p_d in m, v_ref − v_d in
-m/s, ENU): the first six entries of `twist.covariance`. The broadcast states its velocity exactly
-and reports no covariance, and the 36 doubles go out either way, so this costs no byte; the other
-30 stay zero. Receivers need it for paper 001 eq. 32: a neighbour's error against its corrected
-reference."""
+m/s, a_ref − a_d in m/s², ENU): the first nine entries of `twist.covariance`. The broadcast states
+its velocity exactly and reports no covariance, and the 36 doubles go out either way, so this costs
+no byte; the other 27 stay zero. Receivers need it for paper 001 eq. 32 (a neighbour's error
+against its corrected reference) and the acceleration-level safety filter (a neighbour's
+corrected reference itself)."""
 
 
 def broadcast_message(report: BroadcastReport, msg: Odometry | None = None) -> Odometry:
@@ -96,7 +97,8 @@ def broadcast_message(report: BroadcastReport, msg: Odometry | None = None) -> O
     yaw = math.atan2(vy, vx)
     pitch = math.atan2(vz, math.hypot(vx, vy))
     msg = odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, msg)
-    msg.twist.covariance[CORRECTION_SLOTS] = np.concatenate((report.correction.position_m, report.correction.velocity_mps))
+    c = report.correction
+    msg.twist.covariance[CORRECTION_SLOTS] = np.concatenate((c.position_m, c.velocity_mps, c.acceleration_mps2))
     return msg
 
 
@@ -104,7 +106,7 @@ def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastRepo
     """`seq` is the receiver's count of this sender's broadcasts (reliable DDS delivers them in order)."""
     carried = np.array(msg.twist.covariance[CORRECTION_SLOTS], float)
     return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg),
-                           Correction(carried[:3], carried[3:]))
+                           Correction(carried[:3], carried[3:6], carried[6:]))
 
 
 def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:
