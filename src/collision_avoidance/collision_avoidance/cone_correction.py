@@ -1,13 +1,18 @@
 """Algorithm 1 of paper 001 at the acceleration level, around the collision-cone barrier.
 
-The corrected reference is a double integrator whose acceleration the filter decides, each step
-t_k of length dt, from the desired trajectory (p_d, v_d, a_d)(t_k):
+The corrected reference is the desired trajectory plus a correction c = p_ref − p_d whose
+acceleration the filter decides, each step t_k of length dt, from the desired sample
+(p_d, v_d, a_d)(t_k):
 
-    a_des = a_d + k_v (v_d − v_ref) + k_p (p_d − p_ref)           return to the desired trajectory
+    a_des = a_d − k_v ċ − k_p c                                    return to the desired trajectory
     a_ref = argmin ‖a − a_des‖²  s.t.  a ∈ f·P (wind axes of v_ref),   one barrier row per body
-    p_ref ← p_ref + v_ref dt + ½ a_ref dt²,   v_ref ← v_ref + a_ref dt      (exact for a held a_ref)
+    c ← c + ċ dt + ½ (a_ref − a_d) dt²,   ċ ← ċ + (a_ref − a_d) dt
 
-and returns (p_ref, v_ref, a_ref)(t_k). P is the aircraft's acceleration envelope at its current
+and returns (p_ref, v_ref, a_ref)(t_k) = (p_d + c, v_d + ċ, a_ref). Over a step the reference is
+the double integrator with a_ref held, up to the desired trajectory's own jerk (O(j dt³) a step,
+inside the sampling allowance b below); holding the correction rather than (p_ref, v_ref) keeps
+the return law exact on a curving desired trajectory, where a held a_d would leave the reference a
+steady ½ j dt / k_p behind (0.25 m in paper 001's formation changes) and it would never rejoin. P is the aircraft's acceleration envelope at its current
 velocity (`envelope.AccelerationEnvelope`, filled by the plant each step), f the fraction of it
 the reference may use (the rest is the tracking controller's), and the rows are those of
 `collision_cone.CollisionCone` (or of a compared barrier with the same `rows` call). The QP has
@@ -28,9 +33,9 @@ desired acceleration satisfies every row (so also in a formation whose rows stay
 aircraft closer than their activation range but clear of each other's cones).
 
 While the barrier does not act (no row asks for more than the return law's acceleration), the
-correction c = (p_ref − p_d, v_ref − v_d) follows the return law alone, c̈ + k_v ċ + k_p c = 0:
-a neighbour that knows c at t_k predicts it (`predicted_correction`) instead of being told each
-step; `acting` says when it must be told.
+correction follows the return law alone, the linear recursion (c, ċ) ← Φ (c, ċ) of the update
+above with a_ref = a_des: a neighbour that knows (c, ċ, c̈) at t_k predicts it exactly
+(`predicted_correction`) instead of being told each step; `acting` says when it must be told.
 
 Stated safety envelope (the argument is in the `collision_cone` docstring; the property test
 `test/test_cone_safety_property.py` checks it on random traffic, with no excuse clause):
@@ -189,7 +194,7 @@ class ConeReferenceCorrection:
         self.status = FilterStatus()
         self._qp = AccelerationQP(max_rows + WEDGE_ROWS)
         self._relaxed = AccelerationQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
-        self._state: Optional[tuple[np.ndarray, np.ndarray]] = None  # (p_ref, v_ref)(t_k) while corrected
+        self._correction: Optional[tuple[np.ndarray, np.ndarray]] = None  # (c, ċ)(t_k) while corrected
 
     def correct_for(self, own: OwnState, desired, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
         """Algorithm 1's common call: the reference filter protects the reference's own state, so of
@@ -209,17 +214,18 @@ class ConeReferenceCorrection:
             raise ValueError(f"{len(neighbours)} neighbours and {len(obstacles)} obstacles for a filter set up "
                              f"with max_rows = {self.max_rows}")
         shares = self._shares(neighbours, obstacles, neighbour_shares)
-        on_desired = self._state is None
-        p, v = (p_d, v_d) if on_desired else self._state
+        on_desired = self._correction is None
+        c, c_dot = (np.zeros(3), np.zeros(3)) if on_desired else self._correction
+        p, v = p_d + c, v_d + c_dot
         usable = self.usable_envelope(envelope, v)
         rows = self.rows(p, v, usable, neighbours, obstacles, shares)
         self.status.steps += 1
         self.status.barrier = float(rows.barrier.min()) if len(rows.barrier) else float("nan")
         active = rows.active
-        close = np.linalg.norm(p_d - p) < self.gains.rejoin_m and np.linalg.norm(v_d - v) < self.gains.rejoin_mps
+        close = np.linalg.norm(c) < self.gains.rejoin_m and np.linalg.norm(c_dot) < self.gains.rejoin_mps
         if not active.any() and (on_desired or close):
             return self._desired(p_d, v_d, a_d, PASS_THROUGH)
-        a_des = a_d + self.gains.velocity_per_s * (v_d - v) + self.gains.position_per_s2 * (p_d - p)
+        a_des = a_d - self.gains.velocity_per_s * c_dot - self.gains.position_per_s2 * c
         axes = wind_axes(v)
         lo, hi = self.qp_box(usable)
         wedge_normals, wedge_bounds = usable.wedge_rows()
@@ -234,8 +240,13 @@ class ConeReferenceCorrection:
             x, outcome = self._fall_back(axes.T @ a_des, lo, hi, normals, bounds, len(wedge_bounds), outcome)
         a_ref = axes @ x
         self.status.last = outcome
-        self._state = (p + v * self.step_s + 0.5 * self.step_s ** 2 * a_ref, v + a_ref * self.step_s)
+        self._correction = self.advanced(c, c_dot, a_ref - a_d)
         return CorrectedReference(p, v, a_ref, True)
+
+    def advanced(self, c, c_dot, c_ddot) -> tuple[np.ndarray, np.ndarray]:
+        """(c, ċ) one step on with c̈ held."""
+        dt = self.step_s
+        return c + c_dot * dt + 0.5 * dt ** 2 * c_ddot, c_dot + c_ddot * dt
 
     @property
     def acting(self) -> bool:
@@ -244,13 +255,21 @@ class ConeReferenceCorrection:
         last = self.status.last
         return last != PASS_THROUGH and last != REFERENCE_FEASIBLE and last != "none"
 
-    def predicted_correction(self, position_m, velocity_mps, tau_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(c, ċ) τ after (c, ċ) = (position_m, velocity_mps) under the return law alone: per axis the
-        linear system x' = [[0, 1], [−k_p, −k_v]] x, its matrix exponential applied exactly."""
-        from scipy.linalg import expm
-
-        transition = expm(np.array([[0.0, 1.0], [-self.gains.position_per_s2, -self.gains.velocity_per_s]]) * tau_s)
-        c, c_dot = np.asarray(position_m, float), np.asarray(velocity_mps, float)
+    def predicted_correction(self, correction_m, correction_mps, correction_mps2, steps: int) -> tuple[np.ndarray, np.ndarray]:
+        """(c, ċ) `steps` steps after a report of (c, ċ, c̈) at t_k, for a sender whose barrier
+        has not acted since: the reported step with its c̈, then the return law's recursion
+        Φ = [[1 − ½k_p dt², dt − ½k_v dt²], [−k_p dt, 1 − k_v dt]] per axis. It is the sender's
+        own update, so the prediction is its reference to rounding, until it rejoins p_d (then
+        within rejoin_m, rejoin_mps of it)."""
+        if steps < 0:
+            raise ValueError(f"steps = {steps}: expected a number of steps ≥ 0 since the report")
+        c, c_dot = np.asarray(correction_m, float), np.asarray(correction_mps, float)
+        if steps == 0:
+            return c, c_dot
+        c, c_dot = self.advanced(c, c_dot, np.asarray(correction_mps2, float))
+        k_p, k_v, dt = self.gains.position_per_s2, self.gains.velocity_per_s, self.step_s
+        law = np.array([[1.0 - 0.5 * k_p * dt ** 2, dt - 0.5 * k_v * dt ** 2], [-k_p * dt, 1.0 - k_v * dt]])
+        transition = np.linalg.matrix_power(law, steps - 1)
         return transition[0, 0] * c + transition[0, 1] * c_dot, transition[1, 0] * c + transition[1, 1] * c_dot
 
     def usable_envelope(self, envelope: AccelerationEnvelope, velocity_mps) -> AccelerationEnvelope:
@@ -307,7 +326,7 @@ class ConeReferenceCorrection:
 
     def _desired(self, p_d, v_d, a_d, outcome: str) -> CorrectedReference:
         """Algorithm 1's first branch: the desired sample itself."""
-        self._state = None
+        self._correction = None
         self.status.last = outcome
         self.status.pass_throughs += outcome == PASS_THROUGH
         return CorrectedReference(p_d, v_d, a_d, False)

@@ -110,12 +110,38 @@ def test_the_corrected_reference_is_a_double_integrator_of_a_ref(obstacle_pass):
     first = corrected[0]
     np.testing.assert_array_equal(outputs[first].position_m, desired(first * DT_S).position_m)  # leaves p_d from p_d
     np.testing.assert_array_equal(outputs[first].velocity_mps, desired(first * DT_S).velocity_mps)
-    for k in corrected[1:]:
+    for k in corrected[1:]:  # to rounding: the filter holds c = p_ref − p_d, p_d(t) is evaluated afresh
         before = outputs[k - 1]
-        np.testing.assert_array_equal(outputs[k].velocity_mps, before.velocity_mps + DT_S * before.acceleration_mps2)
-        np.testing.assert_array_equal(outputs[k].position_m, before.position_m + DT_S * before.velocity_mps
-                                      + 0.5 * DT_S ** 2 * before.acceleration_mps2)
+        np.testing.assert_allclose(outputs[k].velocity_mps, before.velocity_mps + DT_S * before.acceleration_mps2,
+                                   rtol=0.0, atol=1e-9)
+        np.testing.assert_allclose(outputs[k].position_m, before.position_m + DT_S * before.velocity_mps
+                                   + 0.5 * DT_S ** 2 * before.acceleration_mps2, rtol=0.0, atol=1e-9)
     assert correction.status.fallbacks == 0 and correction.status.solves > 0
+
+
+def test_once_the_barrier_stops_acting_the_return_law_predicts_the_reference(obstacle_pass):
+    """What a neighbour does with the sender's last report (`predicted_correction`): from the last
+    step on which the barrier acted, every later corrected reference to rounding, and within
+    rejoin_m of p_d once it rejoined. A prediction that ignored the return law (the correction held,
+    or extrapolated as a double integrator) is metres off within seconds, so this fails on it."""
+    correction, desired, outputs, _ = obstacle_pass
+    replay = cone_filter()
+    acted = []
+    for k in range(PASS_STEPS):
+        out = replay.correct(desired(k * DT_S), paper001_envelope(outputs[k].velocity_mps), NOWHERE, OBSTACLE)
+        acted.append(replay.acting)
+    last_acting = max(k for k, a in enumerate(acted) if a)
+    report = outputs[last_acting]
+    d = desired(last_acting * DT_S)
+    c, c_dot, c_ddot = report.position_m - d.position_m, report.velocity_mps - d.velocity_mps, report.acceleration_mps2
+    worst_m, held_worst_m = 0.0, 0.0
+    for k in range(last_acting, PASS_STEPS):
+        predicted, _ = correction.predicted_correction(c, c_dot, c_ddot, k - last_acting)
+        actual = outputs[k].position_m - desired(k * DT_S).position_m
+        worst_m = max(worst_m, float(np.linalg.norm(predicted - actual)))
+        held_worst_m = max(held_worst_m, float(np.linalg.norm(c - actual)))
+    assert worst_m < ReturnGains().rejoin_m
+    assert held_worst_m > 1.0  # the check has something to catch
 
 
 def test_a_ref_stays_in_the_usable_envelope_and_never_brakes_beyond_drag(obstacle_pass):

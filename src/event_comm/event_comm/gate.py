@@ -12,7 +12,11 @@ from .triggers import TriggerPolicy
 
 @dataclass
 class GateCounters:
+    """events: reports sent, of which `forced` by the sender's guidance (its barrier acting)
+    rather than by the trigger; suppressed: steps without a report."""
+
     events: int = 0
+    forced: int = 0
     suppressed: int = 0
     last_inter_event_s: float = float("nan")
     shortest_inter_event_s: float = float("inf")
@@ -20,23 +24,20 @@ class GateCounters:
 
 @dataclass
 class BroadcastGate:
-    """send_while_corrected: every step on which the sender's reference is corrected is an event,
-    whatever the trigger says, so that its neighbours know its corrected reference exactly (an
-    acceleration-level safety filter protects the neighbours' references, see collision_avoidance's
-    `cone_correction`); the events count as any other."""
-
     sender: str
     trigger: TriggerPolicy
     last_sent: Optional[BroadcastReport] = None
     counters: GateCounters = field(default_factory=GateCounters)
-    send_while_corrected: bool = False
 
     def maybe_broadcast(self, t: float, position_m: np.ndarray, velocity_mps: np.ndarray, correction: Correction = NO_CORRECTION,
-                        disturbance_mps2=None) -> Optional[BroadcastReport]:
+                        disturbance_mps2=None, must_send: bool = False) -> Optional[BroadcastReport]:
         """The report to send at t, or None: the trigger decides from the state, the sender's
-        reference correction and its disturbance estimate ŵ (m/s²; None: no observer)."""
+        reference correction and its disturbance estimate ŵ (m/s²; None: no observer), unless the
+        guidance says the report must go (must_send: its neighbours could not predict its
+        reference, see collision_avoidance's `cone_correction`). The trigger is asked either
+        way, so that its own state (the dynamic variable) sees every step."""
         triggered = self.trigger.should_send(t, position_m, velocity_mps, self.last_sent, correction, disturbance_mps2)
-        if not (triggered or (self.send_while_corrected and (correction.active or self._last_was_corrected))):
+        if not (triggered or must_send):
             self.counters.suppressed += 1
             return None
         if self.last_sent is not None:
@@ -45,10 +46,6 @@ class BroadcastGate:
         report = BroadcastReport(self.sender, self.counters.events + 1, t, np.array(position_m, float), np.array(velocity_mps, float),
                                  correction)
         self.counters.events += 1
+        self.counters.forced += not triggered
         self.last_sent = report
         return report
-
-    @property
-    def _last_was_corrected(self) -> bool:
-        """The step after the reference rejoined p_d is sent too: it tells the neighbours so."""
-        return self.last_sent is not None and self.last_sent.correction.active

@@ -29,9 +29,10 @@ from event_comm import Correction
 from .references import Reference
 from .sliding_mode import NeighbourError, SlidingModeTracker
 
-Broadcast = Callable[[Correction, Optional[np.ndarray]], bool]
-"""The gate's decision at this step: called once, with the reference correction and ŵ (None
-without observer); True when the aircraft broadcasts."""
+Broadcast = Callable[[Correction, Optional[np.ndarray], bool], bool]
+"""The gate's decision at this step: called once, with the reference correction, ŵ (None
+without observer) and whether the report must go whatever the trigger says; True when the
+aircraft broadcasts."""
 
 
 class FormationGuidance:
@@ -39,10 +40,10 @@ class FormationGuidance:
     hears it too, else 1). observer: None for a controller without disturbance estimate (ŵ = 0).
     sampled_errors: eq. 40 on the own errors of the last broadcast (see the module docstring).
     protects_references: the correction is the acceleration-level one, which needs the aircraft's
-    acceleration envelope and protects the neighbours' corrected references: they are
-    reconstructed from their broadcasts (their desired trajectory plus the correction they carry,
-    extrapolated as the double integrator the reference is), or are their desired trajectory
-    itself while they correct nothing."""
+    acceleration envelope and protects the neighbours' corrected references: each is its desired
+    trajectory plus the correction it last broadcast, predicted forward by the return law
+    (`predicted_correction`; every aircraft of a scenario runs the same filter settings), and the
+    aircraft broadcasts on every step its own barrier acts, when no such prediction would hold."""
 
     def __init__(self, plant, reference: Reference, neighbour_references: Mapping[str, Reference],
                  neighbour_weights: Mapping[str, float], neighbour_shares: Mapping[str, float], neighbour_radius_m: float,
@@ -78,7 +79,8 @@ class FormationGuidance:
         correction = Correction(reference.position_m - desired.position_m, reference.velocity_mps - desired.velocity_mps,
                                 reference.acceleration_mps2 - desired.acceleration_mps2)
         errors = (own.position_m - reference.position_m, own.velocity_mps - reference.velocity_mps)
-        fired = broadcast(correction, None if self.observer is None else self.disturbance_estimate)
+        fired = broadcast(correction, None if self.observer is None else self.disturbance_estimate,
+                          self.protects_references and self.correction.acting)
         if fired or not self.sampled_errors or self.held_errors is None:
             self.held_errors = errors
         position_error, velocity_error = self.held_errors
@@ -97,17 +99,15 @@ class FormationGuidance:
                              np.array([v for _, v in states], dtype=float).reshape(-1, 3), np.full(len(states), self.neighbour_radius_m))
 
     def _neighbour_reference(self, t: float, n) -> tuple[np.ndarray, np.ndarray]:
-        """(p_ref, v_ref) of a neighbour at t from its last broadcast, age τ: p_d(t_k) + c plus the
-        double integrator's τ (v_d + c_v) + ½τ² (a_d + c_a); p_d(t) while it corrected nothing."""
-        trajectory = self.neighbour_references[n.sender]
+        """(p_ref, v_ref) of a neighbour at t: p_d(t) plus its last broadcast correction, predicted
+        over the report's age; p_d(t) while it corrected nothing."""
+        desired = self.neighbour_references[n.sender].sample(t)
         c = n.correction
         if not c.active:
-            desired = trajectory.sample(t)
             return desired.position_m, desired.velocity_mps
-        tau = n.age_s
-        then = trajectory.sample(t - tau)
-        velocity, acceleration = then.velocity_mps + c.velocity_mps, then.acceleration_mps2 + c.acceleration_mps2
-        return then.position_m + c.position_m + velocity * tau + 0.5 * acceleration * tau**2, velocity + acceleration * tau
+        steps = round(n.age_s / self.step_s)
+        c_p, c_v = self.correction.predicted_correction(c.position_m, c.velocity_mps, c.acceleration_mps2, steps)
+        return desired.position_m + c_p, desired.velocity_mps + c_v
 
     def _neighbour_errors(self, t: float, neighbours: Sequence) -> list[NeighbourError]:
         errors = []

@@ -55,8 +55,9 @@ class AircraftAgent:
         kin = self.kinematics()
         reports = []
 
-        def broadcast(correction, disturbance_mps2) -> bool:
-            reports.append(self.gate.maybe_broadcast(t, kin.position_m, kin.velocity_mps, correction, disturbance_mps2))
+        def broadcast(correction, disturbance_mps2, must_send: bool = False) -> bool:
+            reports.append(self.gate.maybe_broadcast(t, kin.position_m, kin.velocity_mps, correction, disturbance_mps2,
+                                                     must_send))
             return reports[-1] is not None
 
         self.command = self.guidance.command(t, self.state, self.neighbours.estimates(t), broadcast)
@@ -82,8 +83,7 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     comm = scenario.communication
     in_neighbours = [s for s, _ in comm.in_edges[aircraft_id]]
     own_estimate = estimator_named(comm.estimator, scenario.desired_trajectory(spec.id))
-    shares_references = scenario.avoidance is not None and scenario.avoidance.decides_acceleration
-    gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate), send_while_corrected=shares_references)
+    gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate))
     neighbours = NeighbourTable(in_neighbours, {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s in in_neighbours})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
 

@@ -66,7 +66,7 @@ class OnboardStack:
         c = self.agent.gate.counters
         rejected = self.agent.neighbours.rejected
         statuses = {
-            f"{self.id}/event_comm": {"events": c.events, "suppressed": c.suppressed, "last_inter_event_s": c.last_inter_event_s,
+            f"{self.id}/event_comm": {"events": c.events, "forced_events": c.forced, "suppressed": c.suppressed, "last_inter_event_s": c.last_inter_event_s,
                                       **self.agent.gate.trigger.state(),
                                       "rejected_unknown_sender": rejected["unknown_sender"], "rejected_invalid": rejected["invalid"],
                                       "rejected_stale": rejected["stale"], "received": sum(self.received.values())},
