@@ -1,18 +1,23 @@
 """Algorithm 1 of paper 001 at the acceleration level, around the collision-cone barrier.
 
 The corrected reference is the desired trajectory plus a correction c = p_ref − p_d whose
-acceleration the filter decides, each step t_k of length dt, from the desired sample
-(p_d, v_d, a_d)(t_k):
+acceleration the filter decides, each step t_k of length dt, from the desired samples at t_k and
+t_k + dt, through the step's feed-forward a_ff = (v_d(t_k + dt) − v_d(t_k))/dt:
 
-    a_des = a_d − k_v ċ − k_p c                                    return to the desired trajectory
+    a_des = a_ff − k_v ċ − k_p c                                   return to the desired trajectory
     a_ref = argmin ‖a − a_des‖²  s.t.  a ∈ f·P (wind axes of v_ref),   one barrier row per body
-    c ← c + ċ dt + ½ (a_ref − a_d) dt²,   ċ ← ċ + (a_ref − a_d) dt
+    c ← c + ċ dt + ½ (a_ref − a_ff) dt² + m_p,   ċ ← ċ + (a_ref − a_ff) dt + m_v
 
-and returns (p_ref, v_ref, a_ref)(t_k) = (p_d + c, v_d + ċ, a_ref). Over a step the reference is
-the double integrator with a_ref held, up to the desired trajectory's own jerk (O(j dt³) a step,
-inside the sampling allowance b below); holding the correction rather than (p_ref, v_ref) keeps
-the return law exact on a curving desired trajectory, where a held a_d would leave the reference a
-steady ½ j dt / k_p behind (0.25 m in paper 001's formation changes) and it would never rejoin. P is the aircraft's acceleration envelope at its current
+and returns (p_ref, v_ref, a_ref)(t_k) = (p_d + c, v_d + ċ, a_ref). (m_p, m_v) is what the desired
+trajectory did beyond its own double-integrator step with a_ff: O(j dt³) on a smooth one, the
+size of the jump where it jumps. So the reference is always the double integrator of an a_ref
+inside f·P, up to that O(j dt³) (inside the sampling allowance b below): a desired trajectory
+whose velocity jumps (a formation change's exponential at its switch) or that asks for more
+than f·P is followed as closely as the envelope allows, and the aircraft is never asked to fly a
+step. Holding the correction rather than (p_ref, v_ref), with the feed-forward from the next
+sample, keeps the return law exact on a curving desired trajectory, where a held a_d would leave
+the reference a steady ½ j dt / k_p behind (0.25 m in paper 001's formation changes) and it would
+never rejoin. P is the aircraft's acceleration envelope at its current
 velocity (`envelope.AccelerationEnvelope`, filled by the plant each step), f the fraction of it
 the reference may use (the rest is the tracking controller's), and the rows are those of
 `collision_cone.CollisionCone` (or of a compared barrier with the same `rows` call). The QP has
@@ -25,12 +30,13 @@ The airspeed limits are barrier conditions on ‖v_ref‖ folded into the along-
 a_t ≥ −γ_V (‖v_ref‖ − v_min) and a_t ≤ γ_V (v_max − ‖v_ref‖) keep v_min ≤ ‖v_ref‖ ≤ v_max and
 admit a = 0 in between.
 
-Algorithm 1's first branch holds to the bit: while no row is active the reference is the desired
-trajectory itself, and it stays so while the desired acceleration already satisfies every row and
-the envelope. Once corrected, the reference returns along the critically damped k_p, k_v law and
-is the desired trajectory again, exactly, when it is within rejoin_m and rejoin_mps of it and the
-desired acceleration satisfies every row (so also in a formation whose rows stay active, their
-aircraft closer than their activation range but clear of each other's cones).
+Algorithm 1's first branch holds to the bit: while no row is active and the desired trajectory is
+flyable (a_ff inside f·P, no jump) the reference is the desired trajectory itself, and it stays
+so while the desired acceleration already satisfies every row. Once corrected, the reference
+returns along the critically damped k_p, k_v law and is the desired trajectory again, exactly,
+when it is within rejoin_m and rejoin_mps of it and the desired acceleration satisfies every row
+(so also in a formation whose rows stay active, their aircraft closer than their activation
+range but clear of each other's cones).
 
 While the barrier does not act (no row asks for more than the return law's acceleration), the
 correction follows the return law alone, the linear recursion (c, ċ) ← Φ (c, ċ) of the update
@@ -194,28 +200,33 @@ class ConeReferenceCorrection:
         self.status = FilterStatus()
         self._qp = AccelerationQP(max_rows + WEDGE_ROWS)
         self._relaxed = AccelerationQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
-        self._correction: Optional[tuple[np.ndarray, np.ndarray]] = None  # (c, ċ)(t_k) while corrected
+        # (c, ċ) and the desired (p_d, v_d) expected at t_{k+1}, from the step at t_k; None before the first
+        self._held: Optional[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
+        self._desired_jumped = False
 
-    def correct_for(self, own: OwnState, desired, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
+    def correct_for(self, own: OwnState, desired, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares=None,
+                    desired_next=None) -> CorrectedReference:
         """Algorithm 1's common call: the reference filter protects the reference's own state, so of
         the aircraft it reads only the acceleration envelope."""
-        return self.correct(desired, own.envelope, neighbours, obstacles, neighbour_shares)
+        return self.correct(desired, own.envelope, neighbours, obstacles, neighbour_shares, desired_next)
 
     def correct(self, desired, envelope: AccelerationEnvelope, neighbours: MovingSpheres, obstacles: Spheres,
-                neighbour_shares=None) -> CorrectedReference:
+                neighbour_shares=None, desired_next=None) -> CorrectedReference:
         """The corrected reference at t_k. desired: the desired sample (position_m, velocity_mps,
-        acceleration_mps2) at t_k; envelope: the aircraft's acceleration envelope now;
-        neighbours: their corrected references at t_k; neighbour_shares: s per neighbour (1 for
-        one that does not avoid this aircraft), default `neighbour_share`."""
+        acceleration_mps2) at t_k; desired_next: the sample at t_k + dt, whose velocity gives the
+        step's feed-forward a_ff = (v_d(t_k + dt) − v_d(t_k))/dt (None: a_ff = a_d(t_k));
+        envelope: the aircraft's acceleration envelope now; neighbours: their corrected
+        references at t_k; neighbour_shares: s per neighbour (1 for one that does not avoid this
+        aircraft), default `neighbour_share`."""
         p_d = finite_vector(desired.position_m, "desired position_m")
         v_d = finite_vector(desired.velocity_mps, "desired velocity_mps")
         a_d = finite_vector(desired.acceleration_mps2, "desired acceleration_mps2")
+        a_ff = a_d if desired_next is None else (finite_vector(desired_next.velocity_mps, "next desired velocity_mps") - v_d) / self.step_s
         if len(neighbours) + len(obstacles) > self.max_rows:
             raise ValueError(f"{len(neighbours)} neighbours and {len(obstacles)} obstacles for a filter set up "
                              f"with max_rows = {self.max_rows}")
         shares = self._shares(neighbours, obstacles, neighbour_shares)
-        on_desired = self._correction is None
-        c, c_dot = (np.zeros(3), np.zeros(3)) if on_desired else self._correction
+        c, c_dot = self._correction_now(p_d, v_d)
         p, v = p_d + c, v_d + c_dot
         usable = self.usable_envelope(envelope, v)
         rows = self.rows(p, v, usable, neighbours, obstacles, shares)
@@ -223,37 +234,51 @@ class ConeReferenceCorrection:
         self.status.barrier = float(rows.barrier.min()) if len(rows.barrier) else float("nan")
         active = rows.active
         close = np.linalg.norm(c) < self.gains.rejoin_m and np.linalg.norm(c_dot) < self.gains.rejoin_mps
-        if not active.any() and (on_desired or close):
-            return self._desired(p_d, v_d, a_d, PASS_THROUGH)
-        a_des = a_d - self.gains.velocity_per_s * c_dot - self.gains.position_per_s2 * c
         axes = wind_axes(v)
+        if close and not active.any() and usable.contains(axes.T @ a_ff):
+            return self._desired(p_d, v_d, a_d, a_ff, PASS_THROUGH)
+        a_des = a_ff - self.gains.velocity_per_s * c_dot - self.gains.position_per_s2 * c
         lo, hi = self.qp_box(usable)
         wedge_normals, wedge_bounds = usable.wedge_rows()
         normals = np.vstack((rows.normals[active] @ axes, wedge_normals))
         bounds = np.concatenate((rows.bounds[active], wedge_bounds))
         x, outcome = self._qp.solve(axes.T @ a_des, lo, hi, normals, bounds)
-        if outcome == REFERENCE_FEASIBLE and (on_desired or close):
-            return self._desired(p_d, v_d, a_d, REFERENCE_FEASIBLE)
+        if outcome == REFERENCE_FEASIBLE and close:
+            return self._desired(p_d, v_d, a_d, a_ff, REFERENCE_FEASIBLE)
         if outcome != REFERENCE_FEASIBLE:
             self.status.solves += 1
         if x is None:
             x, outcome = self._fall_back(axes.T @ a_des, lo, hi, normals, bounds, len(wedge_bounds), outcome)
         a_ref = axes @ x
         self.status.last = outcome
-        self._correction = self.advanced(c, c_dot, a_ref - a_d)
+        self._held = (*self.advanced(c, c_dot, a_ref - a_ff), *self.advanced(p_d, v_d, a_ff))
         return CorrectedReference(p, v, a_ref, True)
 
-    def advanced(self, c, c_dot, c_ddot) -> tuple[np.ndarray, np.ndarray]:
-        """(c, ċ) one step on with c̈ held."""
+    def advanced(self, position, velocity, acceleration) -> tuple[np.ndarray, np.ndarray]:
+        """(position, velocity) one step on with the acceleration held."""
         dt = self.step_s
-        return c + c_dot * dt + 0.5 * dt ** 2 * c_ddot, c_dot + c_ddot * dt
+        return position + velocity * dt + 0.5 * dt ** 2 * acceleration, velocity + acceleration * dt
+
+    def _correction_now(self, p_d, v_d) -> tuple[np.ndarray, np.ndarray]:
+        """(c, ċ) at t_k: the last step's correction carried one step on, plus what the desired
+        trajectory did beyond the feed-forward it was expected to follow (O(j dt³) on a smooth
+        one; a jump of the desired trajectory, which the reference does not make, becomes part of
+        the correction)."""
+        if self._held is None:
+            self._desired_jumped = False
+            return np.zeros(3), np.zeros(3)
+        c, c_dot, expected_p, expected_v = self._held
+        miss_p, miss_v = expected_p - p_d, expected_v - v_d
+        self._desired_jumped = bool(np.linalg.norm(miss_p) >= self.gains.rejoin_m or np.linalg.norm(miss_v) >= self.gains.rejoin_mps)
+        return c + miss_p, c_dot + miss_v
 
     @property
     def acting(self) -> bool:
-        """The barrier changed the acceleration at the last step (a QP solve or a fallback): the
-        reference then departs from what `predicted_correction` foresees."""
+        """The correction departed at the last step from what `predicted_correction` foresees: the
+        barrier changed the acceleration (a QP solve or a fallback), or the desired trajectory
+        jumped."""
         last = self.status.last
-        return last != PASS_THROUGH and last != REFERENCE_FEASIBLE and last != "none"
+        return self._desired_jumped or (last != PASS_THROUGH and last != REFERENCE_FEASIBLE and last != "none")
 
     def predicted_correction(self, correction_m, correction_mps, correction_mps2, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """(c, ċ) `steps` steps after a report of (c, ċ, c̈) at t_k, for a sender whose barrier
@@ -324,9 +349,9 @@ class ConeReferenceCorrection:
             return x, f"{FALLBACK}: relaxed ({outcome})"
         return np.clip(np.zeros(3), lo, hi), f"{FALLBACK}: hold ({outcome}; relaxed: {relaxed_outcome})"
 
-    def _desired(self, p_d, v_d, a_d, outcome: str) -> CorrectedReference:
+    def _desired(self, p_d, v_d, a_d, a_ff, outcome: str) -> CorrectedReference:
         """Algorithm 1's first branch: the desired sample itself."""
-        self._correction = None
+        self._held = (np.zeros(3), np.zeros(3), *self.advanced(p_d, v_d, a_ff))
         self.status.last = outcome
         self.status.pass_throughs += outcome == PASS_THROUGH
         return CorrectedReference(p_d, v_d, a_d, False)

@@ -72,10 +72,12 @@ class FormationGuidance:
     def command(self, t: float, state: np.ndarray, neighbours: Sequence, broadcast: Broadcast) -> np.ndarray:
         own = self.plant.kinematics(state)
         desired = self.reference.sample(t)
-        envelope = self.plant.acceleration_envelope(state) if self.protects_references else None
+        # the acceleration-level filter reads the envelope and the step's feed-forward from the next sample
+        envelope, ahead = ((self.plant.acceleration_envelope(state), {"desired_next": self.reference.sample(t + self.step_s)})
+                           if self.protects_references else (None, {}))
         reference = self.correction.correct_for(OwnState(own.position_m, own.velocity_mps, envelope), desired,
                                                 self._bodies(t, neighbours), self.obstacles,
-                                                [self.neighbour_shares[n.sender] for n in neighbours])
+                                                [self.neighbour_shares[n.sender] for n in neighbours], **ahead)
         correction = Correction(reference.position_m - desired.position_m, reference.velocity_mps - desired.velocity_mps,
                                 reference.acceleration_mps2 - desired.acceleration_mps2)
         errors = (own.position_m - reference.position_m, own.velocity_mps - reference.velocity_mps)
