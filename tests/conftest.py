@@ -120,7 +120,8 @@ def numeric(type_name: str, data: bytes) -> np.ndarray:
     msg = wire.deserialize_message(data, wire.message_class(type_name))
     if type_name == "nav_msgs/msg/Odometry":
         p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-        return np.array([wire.nanoseconds_of(msg.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z])
+        return np.array([wire.nanoseconds_of(msg.header.stamp), p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z,
+                         *msg.twist.covariance[wire.CORRECTION_SLOTS]])  # a broadcast's reference correction
     if type_name == "geometry_msgs/msg/Vector3Stamped":
         return np.array([wire.nanoseconds_of(msg.header.stamp), msg.vector.x, msg.vector.y, msg.vector.z])
     if type_name == "std_msgs/msg/UInt64MultiArray":

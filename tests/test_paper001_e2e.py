@@ -1,14 +1,16 @@
 """End-to-end: the paper-001 scenario as four aircraft processes over real DDS in lockstep, and in
-the in-process runner (ros_ws/config/paper001_formation.yaml, 100 s, dynamic trigger, APF-CBF
-reference correction, FWNN observer, sliding-mode formation law).
+the in-process runner (ros_ws/config/paper001_formation.yaml, 100 s, dynamic trigger, FWNN
+observer, sliding-mode formation law), with the paper's APF-CBF reference correction and with the
+collision-cone filter (`--avoidance cone_cbf`).
 
 What the issue asks of the scenario, checked on the recordings themselves:
 - the two runs agree to 1e-9 in every state, command and broadcast;
 - no collision: every pair stays beyond r̲_ij = ε_min (r_i + r_j) = 9 m;
 - the obstacle is cleared: every aircraft stays beyond r̲_ik = ε_min (r_i + r_o) = 49.5 m;
 - after each formation change the tracking error |p − p_d| of every aircraft converges below
-  TRACKING_BOUND_M: on 20-28 s (stage two, before the obstacle) and on 55-100 s (stage three);
-- the QP fallbacks are reported in the diagnostics, equal in both runs;
+  TRACKING_BOUND_M: on stage two before the obstacle and on stage three (CONVERGED_WINDOWS_S);
+- the QP fallbacks are reported in the diagnostics, equal in both runs: APF-CBF's all in the
+  obstacle pass, the collision-cone filter's none at all;
 - the dynamic trigger sends fewer broadcasts than one per step.
 """
 from __future__ import annotations
@@ -25,7 +27,10 @@ from uav_sim_node.scenario import load
 pytestmark = pytest.mark.dds
 IDS = ("uav1", "uav2", "uav3", "uav4")
 TRACKING_BOUND_M = 0.5
-CONVERGED_WINDOWS_S = ((20.0, 28.0), (55.0, 100.0))
+CONVERGED_WINDOWS_S = {"apf_cbf": ((20.0, 28.0), (55.0, 100.0)), "cone_cbf": ((20.0, 23.0), (60.0, 100.0))}
+"""Stage two before the obstacle, and stage three. The collision-cone filter's obstacle row is active
+from 6.2 s before it (23.8 s: its activation range, not APF-CBF's 495 m band), and its pair rows
+bend the references of the shrinking square until 59 s (by 0.4 m at most)."""
 
 
 @pytest.fixture(scope="module")
@@ -33,18 +38,23 @@ def scenario():
     return load(PAPER001_SCENARIO)
 
 
+@pytest.fixture(scope="module", params=["apf_cbf", "cone_cbf"])
+def method(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def lockstep_run(tmp_path_factory):
-    run_dir, _result = recorded_swarm_run(tmp_path_factory.mktemp("paper001_lockstep"), "--scenario", PAPER001_SCENARIO,
-                                          "--mode", "lockstep", timeout=600)
+def lockstep_run(tmp_path_factory, method):
+    run_dir, _result = recorded_swarm_run(tmp_path_factory.mktemp(f"paper001_lockstep_{method}"), "--scenario", PAPER001_SCENARIO,
+                                          "--mode", "lockstep", "--avoidance", method, timeout=600)
     return run_dir
 
 
 @pytest.fixture(scope="module")
-def inprocess_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("paper001_inprocess")
-    subprocess.run([BIN / "uavswarm", "sim", "--scenario", PAPER001_SCENARIO, "--out", out, "--name", "ip"], check=True,
-                   capture_output=True)
+def inprocess_run(tmp_path_factory, method):
+    out = tmp_path_factory.mktemp(f"paper001_inprocess_{method}")
+    subprocess.run([BIN / "uavswarm", "sim", "--scenario", PAPER001_SCENARIO, "--avoidance", method, "--out", out, "--name", "ip"],
+                   check=True, capture_output=True)
     return out / "ip"
 
 
@@ -61,7 +71,7 @@ def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run, scenario
     assert guidance_statuses(lockstep_run) == guidance_statuses(inprocess_run)
 
 
-def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, scenario):
+def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, scenario, method):
     topics = by_topic(inprocess_run)
     times = np.array([s[0] for s in topics["/uav1/state"]]) * 1e-9
     positions = {a: np.array([s[1:4] for s in topics[f"/{a}/state"]]) for a in IDS}
@@ -78,14 +88,14 @@ def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, sce
     for a in IDS:
         reference = scenario.desired_trajectory(a)
         errors = np.array([np.linalg.norm(x - reference.sample(t).position_m) for t, x in zip(times, positions[a])])
-        for start, end in CONVERGED_WINDOWS_S:
+        for start, end in CONVERGED_WINDOWS_S[method]:
             window = (times >= start) & (times <= end)
             assert errors[window].max() < TRACKING_BOUND_M, f"{a}: tracking error {errors[window].max():.2f} m on {start}-{end} s"
 
 
-def test_qp_outcomes_are_reported(inprocess_run, scenario):
-    """Counted in the diagnostics, consistent, and (as the README says) the fallbacks all fall in
-    the obstacle pass: none before 27 s, none after 35 s."""
+def test_qp_outcomes_are_reported(inprocess_run, scenario, method):
+    """Counted in the diagnostics, consistent, and (as the README says) APF-CBF's fallbacks all fall
+    in the obstacle pass, none before 27 s, none after 35 s; the collision-cone filter has none."""
     statuses = guidance_statuses(inprocess_run)
     assert set(statuses) == set(IDS)
     for a, series in statuses.items():
@@ -94,5 +104,8 @@ def test_qp_outcomes_are_reported(inprocess_run, scenario):
         assert int(last["pass_throughs"]) + int(last["qp_solves"]) <= int(last["filter_steps"])
         assert 0 <= int(last["qp_fallbacks"]) <= int(last["qp_solves"])
         fallbacks = {round(t): int(values["qp_fallbacks"]) for t, values in series}
-        assert fallbacks[27] == 0 and fallbacks[35] == int(last["qp_fallbacks"]), (a, fallbacks)
+        if method == "cone_cbf":
+            assert int(last["qp_fallbacks"]) == 0, (a, fallbacks)
+        else:
+            assert fallbacks[27] == 0 and fallbacks[35] == int(last["qp_fallbacks"]), (a, fallbacks)
     assert int(statuses["uav2"][-1][1]["qp_solves"]) > 0  # uav2 corrected its reference around the obstacle

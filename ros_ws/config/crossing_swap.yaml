@@ -11,6 +11,8 @@
 # - The obstacle (radius 15 m, r_min 49.5 m) sits 10 m above uav3's new lane (y = -25 m) at
 #   x = 5000 m (t = 25 s), the lanes beside it 50 m away: uav3 goes round it below, and its
 #   neighbours in the next lanes keep clear of both.
+# - Results (README, "Safety at 200 m/s"): `uavswarm sim --scenario ros_ws/config/crossing_swap.yaml`
+#   then `--avoidance apf_cbf`, and `uavswarm compare` of the two runs.
 name: crossing_swap
 description: Six aircraft swap sides of a line abreast, an obstacle on one new lane; cone_cbf collision-cone barrier.
 duration_s: 40.0
@@ -119,7 +121,7 @@ collision_avoidance:
   return_gain_per_s: 0.5
   apf_cbf: {pair_delta: 0.3, obstacle_delta: 0.1, decay_rate_per_s: 1.0}
   apf: {gain_m4ps: 300000000.0}
-  cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0}
+  cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0, return_position_per_s2: 1.0, return_velocity_per_s: 2.0}
 communication:
   trigger:
     policy: dynamic

@@ -118,6 +118,8 @@ collision_avoidance:                    # derives the safety distance: r_min of 
   cone_cbf:                             # --avoidance cone_cbf: the barrier that stays feasible (README, "Safety at 200 m/s")
     reference_fraction: 0.8             # f: the reference uses 80 % of the acceleration envelope, the tracker the rest
     lag_allowance_m: 3.0                # e: every aircraft within 3 m of its corrected reference (measured, see README)
+    return_position_per_s2: 1.0         # k_p, k_v: the reference returns to p_d critically damped at 1 rad/s; it turns onto
+    return_velocity_per_s: 2.0          # each formation change (a step in v_d) within 5 s instead of 20 s at the default 0.25 rad/s
 communication:
   trigger:
     policy: dynamic

@@ -38,25 +38,31 @@ when it is within rejoin_m and rejoin_mps of it and the desired acceleration sat
 (so also in a formation whose rows stay active, their aircraft closer than their activation
 range but clear of each other's cones).
 
-While the barrier does not act (no row asks for more than the return law's acceleration), the
-correction follows the return law alone, the linear recursion (c, ċ) ← Φ (c, ċ) of the update
-above with a_ref = a_des: a neighbour that knows (c, ċ, c̈) at t_k predicts it exactly
-(`predicted_correction`) instead of being told each step; `acting` says when it must be told.
+While neither a row nor the envelope changes the return law's acceleration, the correction
+follows the return law alone, the linear recursion (c, ċ) ← Φ (c, ċ) of the update above with
+a_ref = a_des: a neighbour that knows (c, ċ, c̈) at t_k predicts it (`predicted_correction`)
+instead of being told each step. The aircraft compares its correction each step with what its
+receivers predict from its last broadcast and broadcasts when they differ by more than
+(δ_p, δ_v) (`departs_from`): so every receiver knows every neighbour's reference within δ_p
+(0.1 m) in position and δ_v (0.02 m/s) in velocity, at the cost of a broadcast on the steps
+the barrier bends the reference faster than that.
 
 Stated safety envelope (the argument is in the `collision_cone` docstring; the property test
 `test/test_cone_safety_property.py` checks it on random traffic, with no excuse clause):
 
-- r_c = r̲_ij + 2e + b for a pair and r̲_ik + e + b for an obstacle (r̲ = ε_min (r_i + r_j)): e is
-  the tracking lag allowance (every aircraft stays within e of its corrected reference: the
+- r_c = r̲_ij + 2e + b + δ_p for a pair and r̲_ik + e + b for an obstacle (r̲ = ε_min (r_i + r_j)):
+  e is the tracking lag allowance (every aircraft stays within e of its corrected reference: the
   tracking controller's part), b the sampling allowance (b ≥ ½ A_rel dt² plus the O(dt²) per step
-  of the sampled condition; 0.5 m covers dt ≤ 0.05 s for paper 001's point mass);
+  of the sampled condition; 0.5 m covers dt ≤ 0.05 s for paper 001's point mass), δ_p the
+  sharing tolerance of a neighbour's reference (its δ_v moves the predicted miss distance by at
+  most δ_v τ_on, 0.12 m at τ_on = 6 s, inside b);
 - the reference uses the fraction f of the envelope, and the aircraft can hold its velocity
   (a = 0 inside the envelope, escape acceleration A > 0; a steep dive that accelerates at idle
   is outside);
-- neighbours' states are their corrected references at t_k, shared exactly (a receiver that
-  extrapolates a broadcast (p_ref, v_ref, a_ref) as a double integrator reproduces the next
-  state while it is corrected, and to rejoin_m when it rejoins), share ½ when both run this
-  filter; obstacles and neighbours that do not avoid this aircraft fly straight (share 1);
+- neighbours' states are their corrected references at t_k, known within (δ_p, δ_v) (the
+  sender's broadcasts and the return law between them, `departs_from`; with δ = 0 exactly),
+  share ½ when both run this filter; obstacles and neighbours that do not avoid this aircraft fly
+  straight (share 1);
 - closing speeds from v_slow = √(r_c κ A/(p/2 − 1)) (7 m/s for a pair) up to 500 m/s (two
   aircraft at 250 m/s: tested; the argument itself has no upper limit while the recovery window
   τ_on spans many steps, τ_on ≥ 20 dt); relative accelerations along the relative velocity small
@@ -127,14 +133,18 @@ class MovingSpheres:
 @dataclass(frozen=True)
 class SafetyEnvelope:
     """pair_eps_min, obstacle_eps_min: ε_min of r̲ = ε_min (r_i + r_j) (paper 001 §3.2).
-    reference_fraction: f. lag_allowance_m: e. sampling_allowance_m: b. min/max_airspeed_mps and
-    airspeed_rate_per_s: v_min, v_max, γ_V of the reference's airspeed. See the module docstring."""
+    reference_fraction: f. lag_allowance_m: e. sampling_allowance_m: b. share_tolerance_m/_mps:
+    δ_p, δ_v, how far a neighbour's corrected reference as its receivers predict it may be from the
+    true one before it is broadcast. min/max_airspeed_mps and airspeed_rate_per_s: v_min, v_max,
+    γ_V of the reference's airspeed. See the module docstring."""
 
     pair_eps_min: float
     obstacle_eps_min: float
     reference_fraction: float = 0.8
     lag_allowance_m: float = 0.0
     sampling_allowance_m: float = 0.5
+    share_tolerance_m: float = 0.1
+    share_tolerance_mps: float = 0.02
     min_airspeed_mps: float = 0.0
     max_airspeed_mps: float = np.inf
     airspeed_rate_per_s: float = 1.0
@@ -145,9 +155,9 @@ class SafetyEnvelope:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected ε_min > 1")
         if not 0.0 < self.reference_fraction <= 1.0:
             raise ValueError(f"reference_fraction = {self.reference_fraction}: expected 0 < f ≤ 1")
-        for name in ("lag_allowance_m", "sampling_allowance_m"):
+        for name in ("lag_allowance_m", "sampling_allowance_m", "share_tolerance_m", "share_tolerance_mps"):
             if not 0.0 <= getattr(self, name) < np.inf:
-                raise ValueError(f"{name} = {getattr(self, name)}: expected a distance ≥ 0 (m)")
+                raise ValueError(f"{name} = {getattr(self, name)}: expected a tolerance ≥ 0 (m, m/s)")
         if not 0.0 <= self.min_airspeed_mps < self.max_airspeed_mps:
             raise ValueError(f"min_airspeed_mps = {self.min_airspeed_mps}, max_airspeed_mps = {self.max_airspeed_mps}: "
                              "expected 0 ≤ v_min < v_max")
@@ -155,7 +165,8 @@ class SafetyEnvelope:
 
     def cone_radii_m(self, own_radius_m: float, neighbour_radii_m, obstacle_radii_m) -> np.ndarray:
         """r_c of every neighbour, then every obstacle (m)."""
-        pair = self.pair_eps_min * (own_radius_m + np.asarray(neighbour_radii_m, float)) + 2.0 * self.lag_allowance_m
+        pair = (self.pair_eps_min * (own_radius_m + np.asarray(neighbour_radii_m, float)) + 2.0 * self.lag_allowance_m
+                + self.share_tolerance_m)
         obstacle = self.obstacle_eps_min * (own_radius_m + np.asarray(obstacle_radii_m, float)) + self.lag_allowance_m
         return np.concatenate((pair, obstacle)) + self.sampling_allowance_m
 
@@ -202,7 +213,6 @@ class ConeReferenceCorrection:
         self._relaxed = AccelerationQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
         # (c, ċ) and the desired (p_d, v_d) expected at t_{k+1}, from the step at t_k; None before the first
         self._held: Optional[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
-        self._desired_jumped = False
 
     def correct_for(self, own: OwnState, desired, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares=None,
                     desired_next=None) -> CorrectedReference:
@@ -265,20 +275,19 @@ class ConeReferenceCorrection:
         one; a jump of the desired trajectory, which the reference does not make, becomes part of
         the correction)."""
         if self._held is None:
-            self._desired_jumped = False
             return np.zeros(3), np.zeros(3)
         c, c_dot, expected_p, expected_v = self._held
-        miss_p, miss_v = expected_p - p_d, expected_v - v_d
-        self._desired_jumped = bool(np.linalg.norm(miss_p) >= self.gains.rejoin_m or np.linalg.norm(miss_v) >= self.gains.rejoin_mps)
-        return c + miss_p, c_dot + miss_v
+        return c + expected_p - p_d, c_dot + expected_v - v_d
 
-    @property
-    def acting(self) -> bool:
-        """The correction departed at the last step from what `predicted_correction` foresees: the
-        barrier changed the acceleration (a QP solve or a fallback), or the desired trajectory
-        jumped."""
-        last = self.status.last
-        return self._desired_jumped or (last != PASS_THROUGH and last != REFERENCE_FEASIBLE and last != "none")
+    def departs_from(self, shared, steps: int, correction_m, correction_mps) -> bool:
+        """Whether the correction (c, ċ) now is further than the sharing tolerance (δ_p, δ_v) from
+        what its receivers predict from the correction last shared, `shared` = (c, ċ, c̈) `steps`
+        steps ago (None: none shared yet): then it must be shared now."""
+        if shared is None:
+            return True
+        predicted_m, predicted_mps = self.predicted_correction(*shared, steps)
+        return bool(np.linalg.norm(np.asarray(correction_m) - predicted_m) > self.envelope.share_tolerance_m
+                    or np.linalg.norm(np.asarray(correction_mps) - predicted_mps) > self.envelope.share_tolerance_mps)
 
     def predicted_correction(self, correction_m, correction_mps, correction_mps2, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """(c, ċ) `steps` steps after a report of (c, ċ, c̈) at t_k, for a sender whose barrier

@@ -97,6 +97,8 @@ class ConeCbfConfig(Config):
     reference_fraction: float = Field(0.8, gt=0.0, le=1.0, description="f: the part of the acceleration envelope the reference may use")
     lag_allowance_m: float = Field(ge=0.0, description="e: how far every aircraft may lag behind its corrected reference (m)")
     sampling_allowance_m: float = Field(0.5, ge=0.0, description="b: the sampled condition's allowance (m; 0.5 covers dt ≤ 0.05 s)")
+    share_tolerance_m: float = Field(0.1, ge=0.0, description="δ_p: a neighbour's reference as predicted from its broadcasts stays this close (m)")
+    share_tolerance_mps: float = Field(0.02, ge=0.0, description="δ_v: and this close in velocity (m/s)")
     max_airspeed_mps: float = Field(1.0e9, gt=0.0, description="the reference's airspeed ceiling (m/s; its floor is reference_limits.min_airspeed_mps)")
     airspeed_rate_per_s: float = Field(1.0, gt=0.0, description="γ_V of the airspeed barrier conditions (1/s)")
     return_position_per_s2: float = Field(0.0625, gt=0.0, description="k_p of the return to p_d (1/s²)")
@@ -179,8 +181,8 @@ class AvoidanceConfig(Config):
     def _cone(self, step_s: float, max_rows: int) -> ConeReferenceCorrection:
         p = self.cone_cbf
         envelope = SafetyEnvelope(self.pair_margins.eps_min, self.obstacle_margins.eps_min, p.reference_fraction, p.lag_allowance_m,
-                                  p.sampling_allowance_m, self.reference_limits.min_airspeed_mps, p.max_airspeed_mps,
-                                  p.airspeed_rate_per_s)
+                                  p.sampling_allowance_m, p.share_tolerance_m, p.share_tolerance_mps,
+                                  self.reference_limits.min_airspeed_mps, p.max_airspeed_mps, p.airspeed_rate_per_s)
         return ConeReferenceCorrection(self.aircraft_radius_m, envelope, step_s, max_rows,
                                        CollisionCone(ConeSettings(keep_rate_per_s=p.keep_rate_per_s)),
                                        ReturnGains(p.return_position_per_s2, p.return_velocity_per_s))

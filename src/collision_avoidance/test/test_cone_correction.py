@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from collision_avoidance import (BarrierSettings, ReferenceLimits, ReferenceCorrection, SafetyFilter, SafetyMargins,
                                  Spheres, closed_form_single_row)
 from collision_avoidance.collision_cone import ConeSettings, closest_approach
+from collision_avoidance.safety_qp import PASS_THROUGH, REFERENCE_FEASIBLE
 from collision_avoidance.cone_correction import (AccelerationQP, ConeReferenceCorrection, MovingSpheres, ReturnGains,
                                                  SafetyEnvelope)
 from collision_avoidance.envelope import AccelerationEnvelope, wind_axes
@@ -68,25 +69,57 @@ def fly(correction: ConeReferenceCorrection, desired, obstacles: Spheres, steps:
 # --- nothing near ---------------------------------------------------------------------------------
 
 vectors = st.tuples(*[st.floats(-300.0, 300.0)] * 3).map(np.array)
+accelerations = st.tuples(st.floats(0.0, 4.0), st.floats(-2.0, 2.0), st.floats(-2.0, 2.0)).map(np.array)
 
 
 @settings(max_examples=60)
-@given(st.lists(st.tuples(vectors, vectors, vectors), min_size=1, max_size=15), st.floats(0.0, 2 * math.pi))
-def test_with_nothing_near_every_step_is_the_desired_sample_to_the_bit(samples, bearing):
-    """Bodies outside every activation region (receding, or beyond τ_on and R_near): Algorithm 1's
-    first branch, whatever the desired samples do between steps."""
+@given(st.lists(accelerations, min_size=1, max_size=15), st.tuples(*[st.floats(-20.0, 20.0)] * 3).map(np.array),
+       st.floats(0.0, 2 * math.pi))
+def test_with_nothing_near_a_flyable_desired_trajectory_is_the_reference_to_the_bit(segments, velocity, bearing):
+    """Bodies outside every activation region (receding, or beyond τ_on and R_near) and a desired
+    trajectory the reference can fly (a double integrator at 100-140 m/s whose acceleration, 0-4 m/s²
+    along and ±2 m/s² across, changing every 0.2 s, lies inside f·P): Algorithm 1's first branch
+    at every step."""
     correction = cone_filter()
-    for p_d, v_d, a_d in samples:
-        v_d = np.array([120.0, 0.0, 0.0]) + 0.2 * v_d  # a fixed-wing's: 60-180 m/s east, within 45° of level
-        behind = p_d - 50.0 * v_d / np.linalg.norm(v_d) + 5.0 * np.array([0.0, math.cos(bearing), math.sin(bearing)])
-        far_ahead = p_d + 1e5 * v_d / np.linalg.norm(v_d)
-        neighbours = MovingSpheres([behind], [0.5 * v_d], [RADIUS_M])  # slower, behind: receding
-        out = correction.correct(Sample(p_d, v_d, a_d), paper001_envelope(v_d), neighbours,
-                                 Spheres([far_ahead], [15.0]))
+    p_d, v_d = np.zeros(3), np.array([120.0, 0.0, 0.0]) + velocity
+    samples = []
+    for a_d in segments:
+        for _ in range(10):
+            samples.append(Sample(p_d, v_d, a_d))
+            p_d, v_d = p_d + v_d * DT_S + 0.5 * DT_S ** 2 * a_d, v_d + a_d * DT_S
+    samples.append(Sample(p_d, v_d, segments[-1]))
+    for sample, following in zip(samples, samples[1:]):
+        direction = sample.velocity_mps / np.linalg.norm(sample.velocity_mps)
+        behind = sample.position_m - 50.0 * direction + 5.0 * np.array([0.0, math.cos(bearing), math.sin(bearing)])
+        neighbours = MovingSpheres([behind], [0.5 * sample.velocity_mps], [RADIUS_M])  # slower, behind: receding
+        out = correction.correct(sample, paper001_envelope(sample.velocity_mps), neighbours,
+                                 Spheres([sample.position_m + 1e5 * direction], [15.0]), desired_next=following)
         assert out.corrected is False and correction.status.last == "pass-through"
-        for got, want in ((out.position_m, p_d), (out.velocity_mps, v_d), (out.acceleration_mps2, a_d)):
+        for got, want in ((out.position_m, sample.position_m), (out.velocity_mps, sample.velocity_mps),
+                          (out.acceleration_mps2, sample.acceleration_mps2)):
             np.testing.assert_array_equal(got, want)
-    assert correction.status.solves == 0 and correction.status.pass_throughs == len(samples)
+    assert correction.status.solves == 0 and correction.status.pass_throughs == len(samples) - 1
+
+
+def test_a_desired_trajectory_that_jumps_is_followed_as_a_double_integrator():
+    """A step of the desired velocity (a formation change's exponential at its switch: 25 m/s
+    across at once) is not passed on: the reference turns onto it inside f·P and rejoins it."""
+    correction = cone_filter()
+    switch = 50
+    def desired(k):
+        t, lateral = k * DT_S, max(0, k - switch) * DT_S
+        return Sample(np.array([200.0 * t, 100.0 * (1.0 - math.exp(-lateral / 4.0)), 0.0]),
+                      np.array([200.0, 25.0 * math.exp(-lateral / 4.0) * (k >= switch), 0.0]),
+                      np.array([0.0, -6.25 * math.exp(-lateral / 4.0) * (k >= switch), 0.0]))
+    outputs = [correction.correct(desired(k), paper001_envelope(desired(k).velocity_mps), NOWHERE, Spheres.none(),
+                                  desired_next=desired(k + 1)) for k in range(3000)]
+    assert not any(out.corrected for out in outputs[:switch - 1])
+    for before, out in zip(outputs, outputs[1:]):  # to rounding; within rejoin_mps on the step it rejoins
+        tolerance = 1e-9 if out.corrected or not before.corrected else ReturnGains().rejoin_mps
+        np.testing.assert_allclose(out.velocity_mps, before.velocity_mps + DT_S * before.acceleration_mps2, rtol=0.0, atol=tolerance)
+        usable = correction.usable_envelope(paper001_envelope(before.velocity_mps), before.velocity_mps)
+        assert usable.contains(wind_axes(before.velocity_mps).T @ before.acceleration_mps2, ROW_TOLERANCE_MPS2)
+    assert outputs[switch].corrected and not outputs[-1].corrected  # it rejoined
 
 
 # --- near an obstacle -----------------------------------------------------------------------------
@@ -108,8 +141,8 @@ def test_the_corrected_reference_is_a_double_integrator_of_a_ref(obstacle_pass):
     corrected = [k for k, out in enumerate(outputs) if out.corrected]
     assert corrected and corrected == list(range(corrected[0], corrected[-1] + 1))
     first = corrected[0]
-    np.testing.assert_array_equal(outputs[first].position_m, desired(first * DT_S).position_m)  # leaves p_d from p_d
-    np.testing.assert_array_equal(outputs[first].velocity_mps, desired(first * DT_S).velocity_mps)
+    np.testing.assert_allclose(outputs[first].position_m, desired(first * DT_S).position_m, rtol=0.0, atol=1e-9)  # leaves p_d from p_d
+    np.testing.assert_allclose(outputs[first].velocity_mps, desired(first * DT_S).velocity_mps, rtol=0.0, atol=1e-9)
     for k in corrected[1:]:  # to rounding: the filter holds c = p_ref − p_d, p_d(t) is evaluated afresh
         before = outputs[k - 1]
         np.testing.assert_allclose(outputs[k].velocity_mps, before.velocity_mps + DT_S * before.acceleration_mps2,
@@ -121,7 +154,7 @@ def test_the_corrected_reference_is_a_double_integrator_of_a_ref(obstacle_pass):
 
 def test_once_the_barrier_stops_acting_the_return_law_predicts_the_reference(obstacle_pass):
     """What a neighbour does with the sender's last report (`predicted_correction`): from the last
-    step on which the barrier acted, every later corrected reference to rounding, and within
+    step on which the QP changed the acceleration, every later corrected reference to rounding, and within
     rejoin_m of p_d once it rejoined. A prediction that ignored the return law (the correction held,
     or extrapolated as a double integrator) is metres off within seconds, so this fails on it."""
     correction, desired, outputs, _ = obstacle_pass
@@ -129,7 +162,7 @@ def test_once_the_barrier_stops_acting_the_return_law_predicts_the_reference(obs
     acted = []
     for k in range(PASS_STEPS):
         out = replay.correct(desired(k * DT_S), paper001_envelope(outputs[k].velocity_mps), NOWHERE, OBSTACLE)
-        acted.append(replay.acting)
+        acted.append(replay.status.last not in (PASS_THROUGH, REFERENCE_FEASIBLE))
     last_acting = max(k for k, a in enumerate(acted) if a)
     report = outputs[last_acting]
     d = desired(last_acting * DT_S)
@@ -142,6 +175,13 @@ def test_once_the_barrier_stops_acting_the_return_law_predicts_the_reference(obs
         held_worst_m = max(held_worst_m, float(np.linalg.norm(c - actual)))
     assert worst_m < ReturnGains().rejoin_m
     assert held_worst_m > 1.0  # the check has something to catch
+    # the sender's side of it: no broadcast needed while the prediction holds, one once it is off by δ
+    shared, steps, last = (c, c_dot, c_ddot), PASS_STEPS - 1 - last_acting, desired((PASS_STEPS - 1) * DT_S)
+    c_now, c_dot_now = outputs[-1].position_m - last.position_m, outputs[-1].velocity_mps - last.velocity_mps
+    assert not correction.departs_from(shared, steps, c_now, c_dot_now)
+    assert correction.departs_from(shared, steps, c_now + [0.0, 0.0, 1.01 * SAFETY.share_tolerance_m], c_dot_now)
+    assert correction.departs_from(shared, steps, c_now, c_dot_now + [1.01 * SAFETY.share_tolerance_mps, 0.0, 0.0])
+    assert correction.departs_from(None, 0, c_now, c_dot_now)  # nothing shared yet
 
 
 def test_a_ref_stays_in_the_usable_envelope_and_never_brakes_beyond_drag(obstacle_pass):

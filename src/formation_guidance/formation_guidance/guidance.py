@@ -43,7 +43,8 @@ class FormationGuidance:
     acceleration envelope and protects the neighbours' corrected references: each is its desired
     trajectory plus the correction it last broadcast, predicted forward by the return law
     (`predicted_correction`; every aircraft of a scenario runs the same filter settings), and the
-    aircraft broadcasts on every step its own barrier acts, when no such prediction would hold."""
+    aircraft broadcasts whenever its correction departs from that prediction by more than the
+    filter's sharing tolerance (`departs_from`), whatever its trigger says."""
 
     def __init__(self, plant, reference: Reference, neighbour_references: Mapping[str, Reference],
                  neighbour_weights: Mapping[str, float], neighbour_shares: Mapping[str, float], neighbour_radius_m: float,
@@ -63,6 +64,7 @@ class FormationGuidance:
         self.sampled_errors = sampled_errors
         self.protects_references = protects_references
         self.held_errors: Optional[tuple[np.ndarray, np.ndarray]] = None
+        self.shared: Optional[tuple[float, Correction]] = None  # (t_k, correction) of the last broadcast
         self.last_reference: Optional[CorrectedReference] = None
 
     @property
@@ -81,8 +83,9 @@ class FormationGuidance:
         correction = Correction(reference.position_m - desired.position_m, reference.velocity_mps - desired.velocity_mps,
                                 reference.acceleration_mps2 - desired.acceleration_mps2)
         errors = (own.position_m - reference.position_m, own.velocity_mps - reference.velocity_mps)
-        fired = broadcast(correction, None if self.observer is None else self.disturbance_estimate,
-                          self.protects_references and self.correction.acting)
+        fired = broadcast(correction, None if self.observer is None else self.disturbance_estimate, self._must_share(t, correction))
+        if fired:
+            self.shared = (t, correction)
         if fired or not self.sampled_errors or self.held_errors is None:
             self.held_errors = errors
         position_error, velocity_error = self.held_errors
@@ -93,6 +96,17 @@ class FormationGuidance:
             self.observer.step(own.position_m, self.plant.known_acceleration(state, command), self.step_s)
         self.last_reference = reference
         return command
+
+    def _must_share(self, t: float, correction: Correction) -> bool:
+        """Whether the receivers' prediction of this aircraft's corrected reference (from its last
+        broadcast) is off by more than the filter's tolerance: only where references are protected."""
+        if not self.protects_references:
+            return False
+        if self.shared is None:
+            return True
+        then, c = self.shared
+        return self.correction.departs_from((c.position_m, c.velocity_mps, c.acceleration_mps2), round((t - then) / self.step_s),
+                                            correction.position_m, correction.velocity_mps)
 
     def _bodies(self, t: float, neighbours: Sequence) -> MovingSpheres:
         """The neighbours the filter keeps clear of: as estimated, or their corrected references."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 from .results import RunStats
 from .tables import Column, fmt, render
 
-AVOIDANCE_NAMES = {"apf_cbf": "APF-CBF", "apf": "APF", "none": "no avoidance"}
+AVOIDANCE_NAMES = {"apf_cbf": "APF-CBF", "apf": "APF", "cone_cbf": "collision-cone CBF", "none": "no avoidance"}
 OBSERVER_NAMES = {"fwnn": "FWNN", "neural": "plain NN", "none": "no observer"}
 
 AIRCRAFT_LABEL = Column("aircraft", lambda r: r[0], width=9, left=True)
@@ -14,6 +14,7 @@ AIRCRAFT_COLUMNS = (
     Column("bcasts", lambda r: r[1].broadcasts, "d", 8),
     Column("sent", lambda r: r[1].broadcasts_sent, "d", 8),
     Column("lost", lambda r: r[1].broadcasts_lost, "d", 6),
+    Column("forced", lambda r: r[1].broadcasts_forced, "d", 8),
     Column("rate Hz", lambda r: r[1].broadcast_rate_hz, ".2f", 9),
     Column("iet min s", lambda r: r[1].inter_event_min_s, ".3f", 11),
     Column("iet med s", lambda r: r[1].inter_event_median_s, ".3f", 11),

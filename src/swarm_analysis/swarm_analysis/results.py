@@ -56,6 +56,7 @@ class AircraftStats:
     neighbour_broadcasts_received: Optional[int] = None
     neighbour_broadcasts_expected: int = 0
     delivery_ratio: Optional[float] = None
+    broadcasts_forced: Optional[int] = None  # of broadcasts_sent, those the barrier forced (cone_cbf), not the trigger
 
 
 @dataclass
@@ -182,7 +183,8 @@ def aircraft_stats(recording: Recording, aircraft: str, path: Optional[FlownPath
         deadline_misses=_int(timing.get("deadline_misses")), **{k: _float(timing.get(k)) for k in TIMING_KEYS},
         tracking_rms_m=rms, tracking_final_m=final,
         **{k: v for k, v in dataclasses.asdict(avoided).items() if k != "inside_obstacle_minimum"},
-        qp_solves=_int(guidance.get("qp_solves")), qp_fallbacks=_int(guidance.get("qp_fallbacks")))
+        qp_solves=_int(guidance.get("qp_solves")), qp_fallbacks=_int(guidance.get("qp_fallbacks")),
+        broadcasts_forced=_int(comm.get("forced_events")))
 
 
 def _fill_delivery(recording: Recording, aircraft: dict[str, AircraftStats], receiver: str) -> None:
