@@ -7,9 +7,13 @@ forcing a broadcast on every step it acts, the receivers predicting the return l
 
 The envelope this test claims, checked on the case before it flies (never on the outcome):
 - 4-6 aircraft in slots of the y-z plane (|y| ≤ 125 m, |z| ≤ 45 m), every two at least 30 m
-  apart at the start (parallel flight: no row active), at 200 m/s; at 1-2 s each is sent to the slot of a random permutation
-  through the formation change's exponential with τ in 1-4 s (τ = 1 s is paper 001's; the
-  desired lateral speed then jumps by up to 240 m/s, which the reference does not follow);
+  apart at the start (parallel flight: no row active), at 200 m/s; at 1-2 s each is sent to the
+  slot of a random permutation through the formation change's exponential with τ = 3-4.5 s
+  (paper 001's file: 4 s), flown until 92 % of every change is done (2.5 τ + 1 s). Faster changes
+  leave the envelope's condition on the closing acceleration (`collision_cone` (ii): the
+  references accelerate towards each other at the envelope's limit for longer than the recovery
+  allows): over 100 random cases of bench/safety_swaps.py, 3 of the 36 with τ < 2.3 s came to
+  0.75-0.94 r̲_ij, none with τ ≥ 3 s (closest 1.27 r̲_ij);
 - in half the cases one obstacle (radius 15 m, r̲_ik = 49.5 m) on an aircraft's new path, up
   to 20 m off it, reached 8-10 s into the run (every encounter starts outside its activation
   region: the obstacle's reaches 1.24 km ahead at 200 m/s);
@@ -50,10 +54,11 @@ def swap_cases(draw) -> SwapCase:
     cells = draw(st.permutations(range(len(CELLS_M))))[:n]
     slots = [(y + draw(st.floats(-JITTER_M, JITTER_M)), z + draw(st.floats(-JITTER_M, JITTER_M))) for y, z in (CELLS_M[c] for c in cells)]
     switch_s = draw(st.integers(50, 100)) * 0.02  # on a step
-    tau_s = draw(st.floats(1.0, 4.0))
+    tau_s = draw(st.floats(3.0, 4.5))
     obstacle = draw(st.none() | st.tuples(st.integers(0, n - 1), st.floats(-20.0, 20.0), st.floats(-20.0, 20.0),
                                           st.integers(0, 100).map(lambda k: OBSTACLE_FROM_S + 0.02 * k)))
-    duration_s = round(switch_s + 7.0 if obstacle is None else obstacle[3] + 2.0, 2)
+    crossed_s = switch_s + round(2.5 * tau_s + 1.0, 1)  # 92 % of every slot change flown
+    duration_s = round(crossed_s if obstacle is None else max(crossed_s, obstacle[3] + 2.0), 2)
     if obstacle is not None:
         obstacle = (*obstacle[:3], SPEED_MPS * obstacle[3])
     return SwapCase(tuple(slots), tuple(draw(st.permutations(range(n)))), switch_s, tau_s, duration_s, obstacle)

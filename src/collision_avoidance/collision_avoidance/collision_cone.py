@@ -40,8 +40,8 @@ on an exact collision course (m below 1e-9 of the range) q̂ is the convention's
 (`collision_course_escape`: v × ẑ, to the right of the relative velocity, as the rules of the air
 turn both aircraft of a head-on pair).
 
-Condition (one row per body)
-----------------------------
+Condition (one row per body, a second one while it recovers)
+-------------------------------------------------------------
     τ ⟨q̂, a_i⟩ ≥ −s α(h, τ),     α(h, τ) = γ h        for h ≥ 0  (keep),
                                  α(h, τ) = p h/τ      for h < 0  (recover, p ≥ 2),
 
@@ -78,8 +78,10 @@ Safety argument (continuous time; sampling and tracking are the envelope's allow
     within R_near was active already). Its demand is then s p|h₀|/τ₀² ≤ s p r_c/τ_on² = κ A.
     With the condition met, d|h|/dτ ≥ p|h|/((1 + ε)τ) where τ̇ = −(1 + ε): turning the relative
     velocity by the demand along q̂ hastens the closest approach by ε = m⟨q̂, a⟩/‖v‖² ≤ r_c κ A/‖v‖²,
-    so at closing speeds ‖v‖ ≥ v_slow = √(r_c κ A/(p/2 − 1)) (7 m/s for a pair with the defaults),
-    and with the other relative accelerations along v small enough to keep ε ≤ p/2 − 1,
+    so at closing speeds ‖v‖ ≥ v_slow = √(r_c κ A/(p/2 − 1)) (7 m/s for a pair with the defaults)
+    the recovery alone keeps ε ≤ p/2 − 1, and a second row per recovering body keeps every
+    other acceleration (a return to the desired trajectory that flies the two into each other)
+    from hastening the approach more: τ̇ = −1 − ⟨q + τv, a⟩/‖v‖² ≥ −(1 + ε) (`pace_rows`). Then
     |h(τ)| ≤ |h₀| (τ/τ₀)^{p'} with p' = p/(1 + ε) ≥ 2: the demand s p|h|/τ² ≤ κ A (τ/τ₀)^{p'−2}
     never grows (the cap ½(1 + κ) A never binds on this path) and h → 0 at the closest approach.
     Meanwhile d² = m² + L² with L = τ‖v‖ and m = r_c − |h|, so d ≥ r_c ⟺ L² ≥ 2 r_c|h| − |h|²,
@@ -141,12 +143,25 @@ underflow (the recovery demand is at its cap long before)."""
 @dataclass(frozen=True)
 class BarrierRows:
     """One entry per body: `active` (bool), the barrier h (the barrier's unit: m for the cone),
-    unit `normals` n (world frame) and `bounds` b (m/s²) of the aircraft's condition n·a_i ≥ b."""
+    unit `normals` n (world frame) and `bounds` b (m/s²) of the aircraft's condition n·a_i ≥ b.
+    A barrier may add second rows n'·a_i ≥ b' for some bodies (`paced`, bool per body, with
+    `pace_normals` and `pace_bounds`): the cone's time-to-go rows of recovering bodies."""
 
     active: np.ndarray
     barrier: np.ndarray
     normals: np.ndarray
     bounds: np.ndarray
+    paced: np.ndarray | None = None
+    pace_normals: np.ndarray | None = None
+    pace_bounds: np.ndarray | None = None
+
+    def conditions(self) -> tuple[np.ndarray, np.ndarray]:
+        """(normals, bounds) of every row in force: the active bodies' rows, then the paced ones'."""
+        normals, bounds = self.normals[self.active], self.bounds[self.active]
+        if self.paced is None or not self.paced.any():
+            return normals, bounds
+        return (np.vstack((normals, self.pace_normals[self.paced])),
+                np.concatenate((bounds, self.pace_bounds[self.paced])))
 
 
 @dataclass(frozen=True)
@@ -239,4 +254,23 @@ class CollisionCone:
         keep = -share * s.keep_rate_per_s * h / tau_safe
         recover = np.minimum(share * s.recovery_exponent * -h / tau_safe ** 2,
                              s.demand_cap * np.asarray(escape_mps2, float))
-        return BarrierRows(active, h, normals, np.where(h >= 0.0, keep, recover))
+        paced, pace_normals, pace_bounds = self.pace_rows(p, relative_velocities_mps, miss, tau, active & (h < 0.0),
+                                                          share, recover)
+        return BarrierRows(active, h, normals, np.where(h >= 0.0, keep, recover), paced, pace_normals, pace_bounds)
+
+    def pace_rows(self, offsets_m, relative_velocities_mps, miss_m, tau_s, recovering, share, demand_mps2):
+        """Time-to-go rows of the recovering bodies (safety argument (ii)): τ̇ = −1 − ⟨w, a⟩/‖v‖²
+        with w = q + τ v and a = a_i − a_k, so ⟨−w, a_i⟩ ≥ −s ε ‖v‖² (ε = p/2 − 1) keeps the
+        closest approach from coming sooner than 1 + ε allows: the return to the desired
+        trajectory may not accelerate the bodies into each other faster than the recovery can
+        turn them (the two rows of a pair, s = ½ each, add up to ⟨w, a⟩ ≤ ε‖v‖²). The bound
+        is relaxed to the recovery's own −b m (a = b q̂ gives ⟨−w, a⟩ = −b m, q ⊥ v), so that
+        the recovering row's acceleration always meets it: below v_slow the recovery hastens the
+        approach by more than ε on its own, as (ii) states. Returns (paced, normals, bounds)."""
+        v = np.asarray(relative_velocities_mps, dtype=float).reshape(-1, 3)
+        w = offsets_m + 2.0 * np.maximum(tau_s, 0.0)[:, None] * v  # q + τ v
+        lengths = np.sqrt(np.einsum("ij,ij->i", w, w))
+        paced = recovering & (lengths > 0.0)
+        allowance = share * (0.5 * self.settings.recovery_exponent - 1.0) * np.einsum("ij,ij->i", v, v)
+        bounds = -np.maximum(allowance, miss_m * demand_mps2) / np.where(paced, lengths, 1.0)
+        return paced, -w / np.where(paced, lengths, 1.0)[:, None], bounds

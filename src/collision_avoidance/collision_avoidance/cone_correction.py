@@ -209,8 +209,8 @@ class ConeReferenceCorrection:
             raise ValueError(f"neighbour_share = {neighbour_share}: expected 0 < s ≤ 1")
         self.neighbour_share = neighbour_share
         self.status = FilterStatus()
-        self._qp = AccelerationQP(max_rows + WEDGE_ROWS)
-        self._relaxed = AccelerationQP(max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
+        self._qp = AccelerationQP(2 * max_rows + WEDGE_ROWS)
+        self._relaxed = AccelerationQP(2 * max_rows + WEDGE_ROWS, slack_weight=RELAXATION_WEIGHT)
         # (c, ċ) and the desired (p_d, v_d) expected at t_{k+1}, from the step at t_k; None before the first
         self._held: Optional[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = None
 
@@ -250,8 +250,9 @@ class ConeReferenceCorrection:
         a_des = a_ff - self.gains.velocity_per_s * c_dot - self.gains.position_per_s2 * c
         lo, hi = self.qp_box(usable)
         wedge_normals, wedge_bounds = usable.wedge_rows()
-        normals = np.vstack((rows.normals[active] @ axes, wedge_normals))
-        bounds = np.concatenate((rows.bounds[active], wedge_bounds))
+        body_normals, body_bounds = rows.conditions()
+        normals = np.vstack((body_normals @ axes, wedge_normals))
+        bounds = np.concatenate((body_bounds, wedge_bounds))
         x, outcome = self._qp.solve(axes.T @ a_des, lo, hi, normals, bounds)
         if outcome == REFERENCE_FEASIBLE and close:
             return self._desired(p_d, v_d, a_d, a_ff, REFERENCE_FEASIBLE)
