@@ -255,22 +255,31 @@ class CollisionCone:
         recover = np.minimum(share * s.recovery_exponent * -h / tau_safe ** 2,
                              s.demand_cap * np.asarray(escape_mps2, float))
         paced, pace_normals, pace_bounds = self.pace_rows(p, relative_velocities_mps, miss, tau, active & (h < 0.0),
-                                                          share, recover)
+                                                          cone_radius_m, share, escape_mps2, recover)
         return BarrierRows(active, h, normals, np.where(h >= 0.0, keep, recover), paced, pace_normals, pace_bounds)
 
-    def pace_rows(self, offsets_m, relative_velocities_mps, miss_m, tau_s, recovering, share, demand_mps2):
-        """Time-to-go rows of the recovering bodies (safety argument (ii)): τ̇ = −1 − ⟨w, a⟩/‖v‖²
-        with w = q + τ v and a = a_i − a_k, so ⟨−w, a_i⟩ ≥ −s ε ‖v‖² (ε = p/2 − 1) keeps the
-        closest approach from coming sooner than 1 + ε allows: the return to the desired
-        trajectory may not accelerate the bodies into each other faster than the recovery can
-        turn them (the two rows of a pair, s = ½ each, add up to ⟨w, a⟩ ≤ ε‖v‖²). The bound
-        is relaxed to the recovery's own −b m (a = b q̂ gives ⟨−w, a⟩ = −b m, q ⊥ v), so that
-        the recovering row's acceleration always meets it: below v_slow the recovery hastens the
-        approach by more than ε on its own, as (ii) states. Returns (paced, normals, bounds)."""
+    def slow_closing_mps(self, cone_radius_m, escape_mps2) -> np.ndarray:
+        """v_slow = √(r_c κ A/(p/2 − 1)) per body (m/s): below it a recovery alone may hasten the
+        closest approach by more than ε = p/2 − 1 (safety argument (ii))."""
+        s = self.settings
+        return np.sqrt(np.asarray(cone_radius_m, float) * s.demand_fraction * np.asarray(escape_mps2, float)
+                       / (0.5 * s.recovery_exponent - 1.0))
+
+    def pace_rows(self, offsets_m, relative_velocities_mps, miss_m, tau_s, recovering, cone_radius_m, share,
+                  escape_mps2, demand_mps2):
+        """Time-to-go rows of the bodies recovering at closing speeds ≥ v_slow (safety argument
+        (ii)): τ̇ = −1 − ⟨w, a⟩/‖v‖² with w = q + τ v and a = a_i − a_k, so ⟨−w, a_i⟩ ≥ −s ε ‖v‖²
+        (ε = p/2 − 1) keeps the closest approach from coming sooner than 1 + ε allows: the
+        return to the desired trajectory may not fly the bodies into each other faster than the
+        recovery can turn them (the two rows of a pair, s = ½ each, add up to ⟨w, a⟩ ≤ ε‖v‖²).
+        The bound is relaxed to the recovery's own −b m where that is lower (a = b q̂ gives
+        ⟨−w, a⟩ = −b m, q ⊥ v), so that the recovering row's acceleration always meets it.
+        Returns (paced, normals, bounds)."""
         v = np.asarray(relative_velocities_mps, dtype=float).reshape(-1, 3)
+        speed_sq = np.einsum("ij,ij->i", v, v)
         w = offsets_m + 2.0 * np.maximum(tau_s, 0.0)[:, None] * v  # q + τ v
         lengths = np.sqrt(np.einsum("ij,ij->i", w, w))
-        paced = recovering & (lengths > 0.0)
-        allowance = share * (0.5 * self.settings.recovery_exponent - 1.0) * np.einsum("ij,ij->i", v, v)
+        paced = recovering & (lengths > 0.0) & (speed_sq >= self.slow_closing_mps(cone_radius_m, escape_mps2) ** 2)
+        allowance = share * (0.5 * self.settings.recovery_exponent - 1.0) * speed_sq
         bounds = -np.maximum(allowance, miss_m * demand_mps2) / np.where(paced, lengths, 1.0)
         return paced, -w / np.where(paced, lengths, 1.0)[:, None], bounds
