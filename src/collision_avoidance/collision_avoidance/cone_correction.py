@@ -65,8 +65,10 @@ Stated safety envelope (the argument is in the `collision_cone` docstring; the p
   straight (share 1);
 - closing speeds from v_slow = √(r_c κ A/(p/2 − 1)) (7 m/s for a pair) up to 500 m/s (two
   aircraft at 250 m/s: tested; the argument itself has no upper limit while the recovery window
-  τ_on spans many steps, τ_on ≥ 20 dt); relative accelerations along the relative velocity small
-  enough to keep τ̇ within p/2 − 1 of −1;
+  τ_on spans many steps, τ_on ≥ 20 dt); the relative accelerations that hasten a recovering
+  body's closest approach are rows of the QP (`CollisionCone.pace_rows`: τ̇ ≥ −(p/2)), so a
+  return to a desired trajectory that flies two references into each other is slowed to what
+  the recovery can turn;
 - every encounter starts outside its activation region, and encounters come one at a time
   (while one row recovers, every other active row keeps h_j ≥ κ A τ_j/(s_j γ)).
 Inside it, d_ij ≥ r̲_ij and d_ik ≥ r̲_ik at all times and no QP is without a solution; the relaxed
