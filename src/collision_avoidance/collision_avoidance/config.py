@@ -12,9 +12,18 @@
       apf: {gain_m4ps: 2.0e8}
       cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0}
 
+    collision_avoidance:              # paper 000, for guidance.type circular_formation
+      method: apffcm                  # apffcm (Sub-algorithms 1-4 with (5)/(6)) or standard_apf (its Fig. 1 baseline)
+      apffcm: {danger_radius_m: 100, overtake_threshold_m2: 5.0e3, repulsion_gain_m4ps: 1.0e7, path_weight: 0.5,
+               speed_rule: switched}
+      standard_apf: {danger_radius_m: 100, repulsion_gain_m4ps: 1.0e7, path_weight: 0.5}
+
 Only the parameters of the method in use are required; `--avoidance` may switch to another
-method whose section is given. With method `none` the radius and margins still define r̲, which
-the statistics measure clearances against.
+method whose section is given. The reference corrections of paper 001 (apf_cbf, apf, cone_cbf)
+also need the aircraft radius, both margins, the reference limits and k_r; paper 000's rotational
+fields (apffcm, standard_apf) need only their own section. With method `none` the radius and
+margins, when given, still define r̲, which the statistics measure clearances against; without
+them the file gives its `safety_distance_m`.
 """
 from __future__ import annotations
 
@@ -23,6 +32,7 @@ from typing import Annotated, Literal, Optional, get_args
 from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
 
 from .apf import ApfFilter
+from .apffcm import Apffcm, CircularAvoidanceParams, RotationalAvoidance, StandardApf
 from .collision_cone import CollisionCone, ConeSettings
 from .cone_correction import ConeReferenceCorrection, ReturnGains, SafetyEnvelope
 from .correction import PassThroughFilter, ReferenceCorrection
@@ -38,8 +48,14 @@ class Config(BaseModel):
 
 
 Vector3 = Annotated[tuple[float, float, float], Strict(False)]
-Method = Literal["apf_cbf", "apf", "cone_cbf", "none"]
+Method = Literal["apf_cbf", "apf", "cone_cbf", "apffcm", "standard_apf", "none"]
 METHODS: tuple[str, ...] = get_args(Method)
+REFERENCE_CORRECTIONS: tuple[str, ...] = ("apf_cbf", "apf", "cone_cbf")
+"""Paper 001's family: Algorithm 1 corrects the reference the sliding-mode guidance tracks."""
+CIRCULAR_METHODS: tuple[str, ...] = ("apffcm", "standard_apf")
+"""Paper 000's family: course and speed on top of the circular formation's orbit following."""
+CORRECTION_FIELDS = ("aircraft_radius_m", "pair_margins", "obstacle_margins", "reference_limits", "return_gain_per_s")
+"""What the reference corrections need beyond their own section."""
 
 
 class ObstacleConfig(Config):
@@ -106,21 +122,68 @@ class ConeCbfConfig(Config):
     keep_rate_per_s: float = Field(4.0, gt=0.0, description="γ of the barrier's keep side (1/s)")
 
 
+class StandardApfConfig(Config):
+    """Paper 000's baseline (its Fig. 1, the algorithm of its ref. [20]): the rotated FIRAS repulsion
+    R(λ)(−∇U) + η f^VF on both aircraft of every pair within d_o (`apffcm.StandardApf`)."""
+
+    danger_radius_m: float = Field(100.0, gt=0.0, description="d_o, where the repulsion U = ½ k_r (1/d − 1/d_o)² starts (m)")
+    repulsion_gain_m4ps: float = Field(gt=0.0, description="k_r of eq. 2: −∇U is a velocity (m⁴/s); the course depends on "
+                                                           "k_r/η alone")
+    path_weight: float = Field(gt=0.0, description="η, the weight of the path-following velocity f^VF against the repulsion")
+    speed_rule: Literal["path_following", "switched", "field_modulus"] = Field(
+        "path_following", description="path_following: fly v_VF (the paper does not say; (5)/(6) are APFfCM's); switched: (6); "
+                                      "field_modulus: (5)")
+
+    def params(self, min_airspeed_mps: float, max_airspeed_mps: float) -> CircularAvoidanceParams:
+        return CircularAvoidanceParams(self.repulsion_gain_m4ps, self.path_weight, min_airspeed_mps, max_airspeed_mps,
+                                       self.danger_radius_m, speed_rule=self.speed_rule)
+
+
+class ApffcmConfig(StandardApfConfig):
+    """Paper 000's APFfCM (Sub-algorithms 1-4, `apffcm.Apffcm`): only under Condition 1 (d ≤ d_o and
+    T_prod < T_tresh) a pair avoids, the overtaking aircraft with the rotated repulsion, the
+    overtaken one with the plain one; the speed by sub-algorithm (6) or (5)."""
+
+    overtake_threshold_m2: float = Field(5.0e3, gt=0.0, description="T_tresh of Condition 1 (m²; the paper: 5·10³)")
+    speed_rule: Literal["switched", "field_modulus"] = Field("switched", description="switched: (6), v_max overtaking and v_min "
+                                                                                     "overtaken; field_modulus: (5), |f| within "
+                                                                                     "[v_min, v_max]")
+
+    def params(self, min_airspeed_mps: float, max_airspeed_mps: float) -> CircularAvoidanceParams:
+        return CircularAvoidanceParams(self.repulsion_gain_m4ps, self.path_weight, min_airspeed_mps, max_airspeed_mps,
+                                       self.danger_radius_m, self.overtake_threshold_m2, self.speed_rule)
+
+
 class AvoidanceConfig(Config):
-    method: Method = Field(description="the reference correction (--avoidance overrides it)")
-    aircraft_radius_m: float = Field(gt=0.0, description="r_i of every aircraft (m)")
-    pair_margins: MarginsConfig
-    obstacle_margins: MarginsConfig
-    reference_limits: ReferenceLimitsConfig
-    return_gain_per_s: float = Field(gt=0.0, description="k_r: how fast the corrected reference returns to p_d (1/s)")
+    method: Method = Field(description="the collision avoidance in use (--avoidance overrides it)")
+    aircraft_radius_m: Optional[float] = Field(None, gt=0.0, description="r_i of every aircraft (m)")
+    pair_margins: Optional[MarginsConfig] = Field(None, description="ε_min, ε_max of aircraft pairs: r̲_ij, r̄_ij")
+    obstacle_margins: Optional[MarginsConfig] = Field(None, description="ε_min, ε_max of obstacles: r̲_ik, r̄_ik")
+    reference_limits: Optional[ReferenceLimitsConfig] = Field(None, description="the corrected reference's limits")
+    return_gain_per_s: Optional[float] = Field(None, gt=0.0, description="k_r: how fast the corrected reference returns to p_d (1/s)")
     apf_cbf: Optional[ApfCbfConfig] = Field(None, description="the APF-CBF safety QP of paper 001 §3.2")
     apf: Optional[ApfConfig] = Field(None, description="the plain APF baseline of paper 001 Fig. 12-13")
     cone_cbf: Optional[ConeCbfConfig] = Field(None, description="the collision-cone barrier on the reference's acceleration")
+    apffcm: Optional[ApffcmConfig] = Field(None, description="paper 000's APFfCM for the circular formation")
+    standard_apf: Optional[StandardApfConfig] = Field(None, description="paper 000's standard rotational APF (its Fig. 1)")
 
     @model_validator(mode="after")
     def _method_has_parameters(self):
-        self.parameters()
+        self.check()
         return self
+
+    def check(self) -> None:
+        """The method in use has its section and, a reference correction, what Algorithm 1 needs;
+        ValueError naming what is missing."""
+        self.parameters()
+        if self.method in REFERENCE_CORRECTIONS:
+            for name in CORRECTION_FIELDS:
+                if getattr(self, name) is None:
+                    raise ValueError(f"{name} = None: expected a value (the '{self.method}' reference correction uses it)")
+        if (self.aircraft_radius_m is None) != (self.pair_margins is None):
+            missing = "pair_margins" if self.pair_margins is None else "aircraft_radius_m"
+            raise ValueError(f"{missing} = None: expected a value beside "
+                             f"{'aircraft_radius_m' if missing == 'pair_margins' else 'pair_margins'} (together they give r̲_ij)")
 
     def parameters(self):
         """The section of the method in use (None for `none`); ValueError when the file gives none."""
@@ -133,26 +196,47 @@ class AvoidanceConfig(Config):
 
     def with_method(self, method: str) -> AvoidanceConfig:
         chosen = self.model_copy(update={"method": method})
-        chosen.parameters()
+        chosen.check()
         return chosen
 
     @property
-    def pair_minimum_m(self) -> float:
-        """r̲_ij = ε_min (r_i + r_j) of two aircraft."""
+    def pair_minimum_m(self) -> Optional[float]:
+        """r̲_ij = ε_min (r_i + r_j) of two aircraft (None when the file gives no radius and margins)."""
+        if self.pair_margins is None:
+            return None
         return self.pair_margins.eps_min * 2.0 * self.aircraft_radius_m
 
-    def obstacle_minimum_m(self, obstacle_radius_m: float) -> float:
-        """r̲_ik = ε_min (r_i + r_o)."""
+    def obstacle_minimum_m(self, obstacle_radius_m: float) -> Optional[float]:
+        """r̲_ik = ε_min (r_i + r_o) (None without obstacle margins)."""
+        if self.obstacle_margins is None or self.aircraft_radius_m is None:
+            return None
         return self.obstacle_margins.eps_min * (self.aircraft_radius_m + obstacle_radius_m)
 
-    def obstacle_reach_m(self, obstacle_radius_m: float) -> float:
-        """r̄_ik = ε_max (r_i + r_o): where the obstacle's potential starts."""
+    def obstacle_reach_m(self, obstacle_radius_m: float) -> Optional[float]:
+        """r̄_ik = ε_max (r_i + r_o): where the obstacle's potential starts (None without obstacle margins)."""
+        if self.obstacle_margins is None or self.aircraft_radius_m is None:
+            return None
         return self.obstacle_margins.eps_max * (self.aircraft_radius_m + obstacle_radius_m)
 
     @property
-    def pair_reach_m(self) -> float:
-        """r̄_ij = ε_max (r_i + r_j)."""
+    def pair_reach_m(self) -> Optional[float]:
+        """Where the pair potential starts: d_o for paper 000's fields, else r̄_ij = ε_max (r_i + r_j)
+        (None when the file gives neither)."""
+        if self.method in CIRCULAR_METHODS:
+            return self.parameters().danger_radius_m
+        if self.pair_margins is None:
+            return None
         return self.pair_margins.eps_max * 2.0 * self.aircraft_radius_m
+
+    def circular(self, min_airspeed_mps: float, max_airspeed_mps: float) -> Optional[RotationalAvoidance]:
+        """Paper 000's avoidance of the method in use (None for `none`), with the circular formation's
+        speed range [v_min, v_max]."""
+        if self.method == "none":
+            return None
+        if self.method not in CIRCULAR_METHODS:
+            raise ValueError(f"method = {self.method!r}: expected one of {', '.join(CIRCULAR_METHODS)} or none for the circular formation")
+        avoidance_class = Apffcm if self.method == "apffcm" else StandardApf
+        return avoidance_class(self.parameters().params(min_airspeed_mps, max_airspeed_mps))
 
     @property
     def decides_acceleration(self) -> bool:
@@ -161,9 +245,12 @@ class AvoidanceConfig(Config):
         return self.method == "cone_cbf"
 
     def build(self, step_s: float, initial_velocity_mps, neighbour_count: int, obstacle_count: int):
-        """Algorithm 1 around the filter of the method in use."""
+        """Algorithm 1 around the filter of the method in use (a reference correction, or none)."""
         if self.method == "none":
             return unfiltered_correction(step_s)
+        if self.method not in REFERENCE_CORRECTIONS:
+            raise ValueError(f"method = {self.method!r}: expected a reference correction ({', '.join(REFERENCE_CORRECTIONS)}) or none "
+                             "for Algorithm 1")
         if self.method == "cone_cbf":
             return self._cone(step_s, neighbour_count + obstacle_count)
         limits = self.reference_limits.limits(step_s)

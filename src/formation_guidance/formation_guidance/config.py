@@ -1,10 +1,11 @@
 """The `formation:` and `guidance:` sections of a scenario, and the references, tracking laws and
 observers built from them.
 
-    formation: {type: orbit, center_m, radius_m, airspeed_mps, direction}
+    formation: {type: orbit, center_m, radius_m, airspeed_mps, direction, slots_deg}
              | {type: formation_change, start_m, velocity_mps, stage_times_s, time_constant_s, offsets_m}
     guidance:  {type: reference_tracking, <gains>}
              | {type: sliding_mode, surface_per_s, position_per_s2, reaching_per_s, observer: {...}}
+             | {type: circular_formation, orbit_gain, phase_gain_per_s, min_airspeed_mps, max_airspeed_mps}
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
 from .observer import FiniteTimeDisturbanceObserver, NeuralNetworkObserver, ObserverGains
+from .path_following import VectorFieldGains
+from .phase_spacing import PhaseSpacing
 from .references import FormationChangeReference, OrbitReference, Reference
 from .sliding_mode import SlidingModeGains, SlidingModeTracker
 from .tracking import TrackingGains
@@ -37,13 +40,29 @@ AIRCRAFT_ID = re.compile(r"^uav([1-9][0-9]*)$")
 # ----------------------------------------------------------------------------- formations
 
 class OrbitConfig(Config):
-    """The circular formation of paper 000: slot k of N at phase s·2π(k−1)/N on one orbit."""
+    """The circular formation of paper 000: slot k of N at phase s·2π(k−1)/N on one orbit (uavK+1's
+    slot 360°/N ahead of uavK's), or where `slots_deg` puts each aircraft's.
+
+    A slot is given as its angle along the direction of flight θ = s·polar (deg: larger is further
+    ahead, 0 east of the centre), so that "ahead" reads the same for both directions; the polar
+    angle (from east, counter-clockwise) is s·θ."""
 
     type: Literal["orbit"]
     center_m: Vector3 = Field(description="orbit centre (ENU, m)")
     radius_m: float = Field(gt=0.0, description="orbit radius (m)")
     airspeed_mps: float = Field(gt=0.0, description="speed of the slots along the orbit (m/s)")
     direction: Literal["counterclockwise", "clockwise"] = Field("counterclockwise", description="seen from above")
+    slots_deg: Optional[dict[str, float]] = Field(None, description="per aircraft id, its slot at t = 0 as the angle along "
+                                                                     "the direction of flight (deg; larger is further ahead, "
+                                                                     "0 east of the centre); default: 360(k−1)/N for uavK")
+
+    @field_validator("slots_deg")
+    @classmethod
+    def _slots_of_aircraft(cls, slots):
+        for aircraft_id in slots or {}:
+            if not AIRCRAFT_ID.match(aircraft_id):
+                raise ValueError(f"slots_deg.{aircraft_id} = {slots[aircraft_id]}: expected slots under an aircraft id uavK")
+        return slots
 
     @property
     def sense(self) -> int:
@@ -55,7 +74,14 @@ class OrbitConfig(Config):
         return self.airspeed_mps
 
     def slot_phase_rad(self, index: int, count: int) -> float:
+        """The slot's polar angle at t = 0 (rad, from east, counter-clockwise)."""
+        if self.slots_deg is not None:
+            return self.sense * math.radians(self.slots_deg[f"uav{index}"])
         return self.sense * 2.0 * math.pi * (index - 1) / count
+
+    def missing_slot(self, aircraft_id: str) -> bool:
+        """True when `slots_deg` places aircraft but not this one."""
+        return self.slots_deg is not None and aircraft_id not in self.slots_deg
 
     def desired_trajectory(self, aircraft_id: str, index: int, count: int) -> Reference:
         return OrbitReference(self.center_m, self.radius_m, self.airspeed_mps, self.slot_phase_rad(index, count), self.sense)
@@ -199,7 +225,35 @@ class SlidingModeConfig(Config):
         return self.model_copy(update={"observer": self.observer.model_copy(update={"type": kind})})
 
 
-Guidance = Annotated[Union[ReferenceTrackingConfig, SlidingModeConfig], Field(discriminator="type")]
+class CircularFormationConfig(Config):
+    """Paper 000's circular formation (`circular_formation.CircularFormationGuidance`): the orbit
+    vector field of B&M ch. 10, phase spacing to the slots' relative phases (`phase_spacing`, the
+    speed within [v_min, v_max]) and the ordering rule, with `collision_avoidance.method` apffcm or
+    standard_apf (or none) on top. The formation must be an orbit; v_0 is its airspeed."""
+
+    type: Literal["circular_formation"]
+    orbit_gain: float = Field(2.0, gt=0.0, description="k_orbit of χ_c = φ + λ(π/2 + arctan(k_orbit (d − ρ)/ρ)); ζ ≥ 1 of the "
+                                                       "orbit loop needs k_orbit ≤ ρ/(4 V τ_χ)")
+    phase_gain_per_s: float = Field(gt=0.0, description="k_θ of v_i = sat(v_0 + k_θ ρ e_i, v_min, v_max), e_i the mean "
+                                                        "phase error to the neighbours (1/s)")
+    min_airspeed_mps: float = Field(gt=0.0, description="v_min of the phase spacing and of the avoidance's speed rules (m/s)")
+    max_airspeed_mps: float = Field(gt=0.0, description="v_max > v_min (m/s)")
+
+    @model_validator(mode="after")
+    def _speeds_ordered(self):
+        if not self.max_airspeed_mps > self.min_airspeed_mps:
+            raise ValueError(f"max_airspeed_mps = {self.max_airspeed_mps}: expected a number > min_airspeed_mps = {self.min_airspeed_mps}")
+        return self
+
+    @property
+    def gains(self) -> VectorFieldGains:
+        return VectorFieldGains(orbit_gain=self.orbit_gain)
+
+    def spacing(self, orbit: OrbitConfig) -> PhaseSpacing:
+        return PhaseSpacing(orbit.airspeed_mps, self.phase_gain_per_s, orbit.radius_m, self.min_airspeed_mps, self.max_airspeed_mps)
+
+
+Guidance = Annotated[Union[ReferenceTrackingConfig, SlidingModeConfig, CircularFormationConfig], Field(discriminator="type")]
 
 
 def observer_type(guidance) -> str:

@@ -267,7 +267,7 @@ def test_every_invalid_variant_is_valid_without_its_edit():
 def test_an_unknown_key_lists_the_allowed_ones():
     with pytest.raises(ScenarioError) as err:
         resolve_raw(modified(set_key(["formation", "centre_m"], [0, 0, 0])))
-    assert err.value.expected == "no such key here (allowed: airspeed_mps, center_m, direction, radius_m, type)"
+    assert err.value.expected == "no such key here (allowed: airspeed_mps, center_m, direction, radius_m, slots_deg, type)"
 
 
 @pytest.mark.parametrize("overrides, key", [({"aircraft": 0}, "--aircraft"), ({"aircraft": 2.0}, "--aircraft"),

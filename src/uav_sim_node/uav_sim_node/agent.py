@@ -16,8 +16,10 @@ import numpy as np
 from collision_avoidance import Spheres, unfiltered_correction
 from event_comm import BroadcastGate, BroadcastReport, NeighbourTable, estimator_named
 from formation_guidance import FormationGuidance, Reference, ReferenceTracker
-from formation_guidance.config import SlidingModeConfig
+from formation_guidance.circular_formation import CircularFormationGuidance, Orbit
+from formation_guidance.config import CircularFormationConfig, SlidingModeConfig
 
+from .config import plant_of
 from .frames import course_to_yaw
 from .plants import Kinematics
 from .scenario import AircraftSpec, Scenario
@@ -70,7 +72,7 @@ class AircraftAgent:
 
 
 def build_plant(spec: AircraftSpec, scenario: Scenario):
-    return spec.model.plant(spec.mass_kg, scenario.disturbance.at(spec.index))
+    return plant_of(spec.model, spec.mass_kg, scenario.disturbance, spec.index)
 
 
 def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
@@ -78,14 +80,22 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     plant = build_plant(spec, scenario)
     init = spec.initial
     state = plant.initial_state(init.position_m, init.airspeed_mps, course_to_yaw(init.course_rad), init.flight_path_rad)
-    build_guidance = build_formation_guidance if isinstance(scenario.guidance, SlidingModeConfig) else build_reference_tracker
-    guidance = build_guidance(scenario, spec, plant, state)
+    guidance = guidance_builder(scenario.guidance)(scenario, spec, plant, state)
     comm = scenario.communication
     in_neighbours = [s for s, _ in comm.in_edges[aircraft_id]]
     own_estimate = estimator_named(comm.estimator, scenario.desired_trajectory(spec.id))
     gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate))
     neighbours = NeighbourTable(in_neighbours, {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s in in_neighbours})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
+
+
+def guidance_builder(guidance):
+    """The builder of the scenario's guidance type: paper 001's, paper 000's or the skeleton's tracker."""
+    if isinstance(guidance, SlidingModeConfig):
+        return build_formation_guidance
+    if isinstance(guidance, CircularFormationConfig):
+        return build_circular_formation
+    return build_reference_tracker
 
 
 def _neighbour_references(scenario: Scenario, aircraft_id: str) -> dict[str, Reference]:
@@ -120,3 +130,15 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
                              shares, radius_m, guidance.tracker(comm.pinning[spec.id]), correction, obstacles,
                              guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s, guidance.sampled_errors,
                              protects_references=avoidance is not None and avoidance.decides_acceleration)
+
+
+def build_circular_formation(scenario: Scenario, spec: AircraftSpec, plant, _state) -> CircularFormationGuidance:
+    """Paper 000: orbit following, phase spacing to the slots' relative phases, and the scenario's
+    avoidance (APFfCM, the standard APF or none). A slot's phase along the direction of flight is
+    s times its polar angle (`phase_spacing`'s convention)."""
+    orbit_config, guidance = scenario.formation, scenario.guidance
+    orbit = Orbit(tuple(orbit_config.center_m), orbit_config.radius_m, orbit_config.sense)
+    targets = {a.id: orbit_config.sense * a.phase_rad for a in scenario.aircraft}
+    avoidance = scenario.avoidance
+    rotational = None if avoidance is None else avoidance.circular(guidance.min_airspeed_mps, guidance.max_airspeed_mps)
+    return CircularFormationGuidance(plant, spec.id, orbit, targets, guidance.spacing(orbit_config), guidance.gains, rotational)

@@ -30,14 +30,16 @@ import yaml
 from pydantic import Field, ValidationError
 
 from collision_avoidance import METHODS, AvoidanceConfig, ObstacleConfig
+from collision_avoidance.config import CIRCULAR_METHODS, REFERENCE_CORRECTIONS
 from event_comm import POLICIES, Communication, CommunicationConfig
 from formation_guidance import unreached_from_pinned
 from formation_guidance.graph import theorem3_check
-from formation_guidance.config import (OBSERVER_TYPES, Formation, FormationChangeConfig, Guidance, OrbitConfig, SlidingModeConfig,
-                                       observer_type)
+from formation_guidance.config import (OBSERVER_TYPES, CircularFormationConfig, Formation, FormationChangeConfig, Guidance,
+                                       OrbitConfig, SlidingModeConfig, observer_type)
 from formation_guidance.references import Reference
 
-from .config import AircraftConfig, Config, DisturbanceConfig, GenerateConfig, InitialStateConfig, Model, NoDisturbanceConfig
+from .config import (AircraftConfig, Config, DisturbanceConfig, GenerateConfig, InitialStateConfig, KinematicModel, Model,
+                     NoDisturbanceConfig, SixDofModel, check_disturbance)
 from .config_errors import ScenarioError, error_at, error_of, split_key
 from .frames import velocity_from_course
 
@@ -49,8 +51,8 @@ class ScenarioFile(Config):
     description: str = Field("", description="one line on what the scenario is")
     duration_s: float = Field(gt=0.0, description="simulated time, a whole number of steps (s; --duration overrides it)")
     step_s: float = Field(gt=0.0, description="plant, guidance and broadcast step (s)")
-    safety_distance_m: Optional[float] = Field(None, gt=0.0, description="pair distance counted as a collision (m); only without "
-                                                                          "collision_avoidance, which derives it: ε_min (r_i + r_j)")
+    safety_distance_m: Optional[float] = Field(None, gt=0.0, description="pair distance counted as a collision (m); only where "
+                                                                          "collision_avoidance does not derive it, ε_min (r_i + r_j)")
     formation: Formation
     models: dict[str, Model] = Field(min_length=1, description="named aircraft models")
     aircraft: list[AircraftConfig] = Field(min_length=1, description="the listed aircraft, ids uav1..uavN without gaps")
@@ -192,6 +194,9 @@ def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[floa
     if isinstance(guidance, SlidingModeConfig):
         _check_sliding_mode(roster, communication)
         _check_observer_grid(roster, guidance)
+    if isinstance(guidance, CircularFormationConfig):
+        _check_circular_formation(file, roster)
+    _section(raw, "disturbance", lambda: check_disturbance({a.model_name: a.model for a in roster}, file.disturbance))
     return Scenario(file.name, text, duration, file.step_s, _safety_distance(file, raw), file.formation, roster, guidance,
                     communication, file.disturbance, tuple(file.obstacles), avoidance)
 
@@ -221,14 +226,17 @@ def _section(raw: dict, prefix: str, build):
 
 
 def _safety_distance(file: ScenarioFile, raw: dict) -> float:
-    """r̲_ij from collision_avoidance when the file has it, else the file's safety_distance_m."""
-    if file.collision_avoidance is not None:
+    """r̲_ij from collision_avoidance when it gives the radius and margins, else the file's safety_distance_m."""
+    derived = None if file.collision_avoidance is None else file.collision_avoidance.pair_minimum_m
+    if derived is not None:
         if file.safety_distance_m is not None:
             raise ScenarioError("safety_distance_m", raw["safety_distance_m"],
-                                f"no value: collision_avoidance derives it, ε_min (r_i + r_j) = {file.collision_avoidance.pair_minimum_m:g} m")
-        return file.collision_avoidance.pair_minimum_m
+                                f"no value: collision_avoidance derives it, ε_min (r_i + r_j) = {derived:g} m")
+        return derived
     if file.safety_distance_m is None:
-        raise ScenarioError("safety_distance_m", None, "a value (the key is missing; without collision_avoidance nothing derives it)")
+        why = ("without collision_avoidance" if file.collision_avoidance is None
+               else "collision_avoidance gives no aircraft_radius_m and pair_margins, so")
+        raise ScenarioError("safety_distance_m", None, f"a value (the key is missing; {why} nothing derives it)")
     return file.safety_distance_m
 
 
@@ -237,7 +245,7 @@ def _guidance(guidance, observer: Optional[str]):
         return guidance
     if not isinstance(guidance, SlidingModeConfig):
         if observer != "none":
-            raise ScenarioError("--observer", observer, "none: guidance.type reference_tracking has no observer")
+            raise ScenarioError("--observer", observer, f"none: guidance.type {guidance.type} has no observer")
         return guidance
     try:
         return guidance.with_observer(observer)
@@ -257,12 +265,20 @@ def _avoidance(file: ScenarioFile, raw: dict, guidance, override: Optional[str])
     if override is not None:
         key = "--avoidance"
         config = _section(raw, "collision_avoidance", lambda: config.with_method(override))
-    if config.method != "none" and not isinstance(guidance, SlidingModeConfig):
-        raise ScenarioError(key, config.method, "none with guidance.type reference_tracking (the correction feeds the sliding-mode guidance)")
-    if config.reference_limits.min_airspeed_mps > file.formation.speed_mps:
+    if config.method in REFERENCE_CORRECTIONS and not isinstance(guidance, SlidingModeConfig):
+        raise ScenarioError(key, config.method, f"none{_circular_choice(guidance)} with guidance.type {guidance.type} "
+                                                "(the correction feeds the sliding-mode guidance)")
+    if config.method in CIRCULAR_METHODS and not isinstance(guidance, CircularFormationConfig):
+        raise ScenarioError(key, config.method, f"none or one of {', '.join(REFERENCE_CORRECTIONS)} with guidance.type {guidance.type} "
+                                                "(paper 000's fields act on the circular formation's course and speed)")
+    if config.reference_limits is not None and config.reference_limits.min_airspeed_mps > file.formation.speed_mps:
         raise ScenarioError("collision_avoidance.reference_limits.min_airspeed_mps", config.reference_limits.min_airspeed_mps,
                             f"a speed the formation flies at, ≤ {file.formation.speed_mps:g} m/s (the corrected reference may not fly slower)")
     return config
+
+
+def _circular_choice(guidance) -> str:
+    return f" or one of {', '.join(CIRCULAR_METHODS)}" if isinstance(guidance, CircularFormationConfig) else ""
 
 
 # ----------------------------------------------------------------------------- roster
@@ -293,12 +309,17 @@ def _spec(file: ScenarioFile, index: int, count: int, entry: Optional[AircraftCo
     formation = file.formation
     if isinstance(formation, FormationChangeConfig) and aircraft_id not in formation.offsets_m:
         raise ScenarioError(f"formation.offsets_m.{aircraft_id}", None, f"a slot for every aircraft of the roster ({count})")
+    if isinstance(formation, OrbitConfig) and formation.missing_slot(aircraft_id):
+        raise ScenarioError(f"formation.slots_deg.{aircraft_id}", None, f"a slot for every aircraft of the roster ({count})")
     phase = formation.slot_phase_rad(index, count)
     model_name = entry.model if entry is not None else generated_model
     model = file.models[model_name]
     mass = generated_mass
     if entry is not None:
         mass = entry.mass_kg or getattr(model, "mass_kg", generated_mass)
+    if isinstance(model, SixDofModel) and mass != model.mass_kg:
+        key = f"aircraft[{file.aircraft.index(entry)}].mass_kg" if entry is not None and entry.mass_kg else "generate.mass_kg"
+        raise ScenarioError(key, mass, f"no value: a six_dof aircraft's mass is its airframe's ({model.mass_kg:g} kg)")
     if entry is not None and entry.initial is not None:
         initial = InitialState.of(entry.initial)
     elif isinstance(formation, OrbitConfig):
@@ -338,6 +359,28 @@ def _check_sliding_mode(roster, communication: Communication) -> None:
         raise ScenarioError("communication.graph", f"pinned {[a for a, b in communication.pinning.items() if b > 0]}",
                             f"a graph in which a directed path leads from a pinned aircraft to every aircraft "
                             f"(L + B nonsingular); none reaches {', '.join(unreached)}")
+
+
+def _check_circular_formation(file: ScenarioFile, roster) -> None:
+    """Paper 000's guidance flies an orbit by course, airspeed and altitude commands, with speeds
+    every aircraft flies unclamped; it avoids aircraft, not obstacles."""
+    guidance, formation = file.guidance, file.formation
+    if not isinstance(formation, OrbitConfig):
+        raise ScenarioError("formation.type", formation.type, "orbit (guidance.type circular_formation flies a circular orbit)")
+    if not guidance.min_airspeed_mps <= formation.airspeed_mps <= guidance.max_airspeed_mps:
+        raise ScenarioError("formation.airspeed_mps", formation.airspeed_mps,
+                            f"a speed within the guidance's [{guidance.min_airspeed_mps:g}, {guidance.max_airspeed_mps:g}] m/s (v_0 of the phase spacing)")
+    if file.obstacles:
+        raise ScenarioError("obstacles", [o.model_dump() for o in file.obstacles], "none: guidance.type circular_formation avoids no obstacles")
+    for spec in roster:
+        if not isinstance(spec.model, (KinematicModel, SixDofModel)):
+            raise ScenarioError(f"{spec.id}.model", spec.model_name, "a kinematic or six_dof model (guidance.type circular_formation "
+                                                                     "commands course, airspeed and altitude)")
+        low, high = spec.model.airspeed_range_mps
+        if guidance.min_airspeed_mps < low or guidance.max_airspeed_mps > high:
+            key = "guidance.min_airspeed_mps" if guidance.min_airspeed_mps < low else "guidance.max_airspeed_mps"
+            value = guidance.min_airspeed_mps if guidance.min_airspeed_mps < low else guidance.max_airspeed_mps
+            raise ScenarioError(key, value, f"speeds {spec.id}'s model {spec.model_name} flies unclamped, within [{low:.4g}, {high:.4g}] m/s")
 
 
 def _check_observer_grid(roster, guidance: SlidingModeConfig) -> None:
