@@ -16,7 +16,7 @@ import json
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .paper_tables import format_table3, table3_rows
+from .paper_tables import format_table1, format_table3, table1_claims, table1_lines, table3_rows
 from .report import AVOIDANCE_NAMES, avoidance_columns, wants_avoidance_table
 from .results import AircraftStats, RunStats, finite_or_none, run_stats
 from .tables import Column, render
@@ -73,8 +73,11 @@ class Comparison:
 
     def to_jsonable(self) -> dict:
         rows = [{**{k: v for k, v in dataclasses.asdict(r).items() if k != "stats"}, **dataclasses.asdict(r.stats)} for r in self.rows]
+        table1 = table1_lines(self.runs)
         return finite_or_none({"baseline": self.baseline, "rows": rows, "verdict": [dataclasses.asdict(v) for v in self.verdicts],
-                               "paper001_table3": [dataclasses.asdict(r) for r in table3_rows(self.runs)]})
+                               "paper001_table3": [dataclasses.asdict(r) for r in table3_rows(self.runs)],
+                               "paper000_table1": [dataclasses.asdict(x) for x in table1],
+                               "paper000_claims": [dataclasses.asdict(x) for x in table1_claims(table1)] if table1 else []})
 
     def to_json(self) -> str:
         return json.dumps(self.to_jsonable(), indent=2, allow_nan=False)
@@ -121,10 +124,11 @@ def aggregate(s: RunStats, how: str, key: str):
 def verdicts(stats: list[RunStats]) -> list[Verdict]:
     """Per pair of avoidance methods (the reference against each other one): per metric both values,
     which is better and by how much (difference, and relative to the other's value). Empty when the
-    runs share one method."""
+    runs share one method. Circular-formation runs are compared by paper 000's Table 1 instead."""
     first_of: dict[str, RunStats] = {}
     for s in stats:
-        first_of.setdefault(s.avoidance, s)
+        if s.paper000 is None:
+            first_of.setdefault(s.avoidance, s)
     if len(first_of) < 2:
         return []
     reference = "apf_cbf" if "apf_cbf" in first_of else next(iter(first_of))
@@ -157,7 +161,7 @@ def _metric_verdict(a: RunStats, b: RunStats, reference: str, other: str, metric
 
 TRIGGER_COLUMNS = (
     Column("trigger", lambda r: r.trigger, width=10, left=True),
-    Column("avoid", lambda r: r.avoidance, width=9, left=True),
+    Column("avoid", lambda r: r.avoidance, width=14, left=True),
     Column("mode", lambda r: r.mode, width=10, left=True),
     Column("aircraft", lambda r: r.aircraft, width=9, left=True),
     Column("bcasts", lambda r: r.stats.broadcasts, "d", 8),
@@ -185,6 +189,9 @@ def format_comparison(c: Comparison) -> str:
     table3 = table3_rows(c.runs)
     if table3:
         lines += ["", *format_table3(table3)]
+    table1 = table1_lines(c.runs)
+    if table1:
+        lines += ["", *format_table1(table1)]
     return "\n".join(lines)
 
 

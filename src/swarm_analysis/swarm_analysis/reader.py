@@ -35,9 +35,24 @@ class AircraftTrack:
 
 
 @dataclass
+class CommandTrack:
+    """One aircraft's recorded plant commands (`/uavK/cmd`): stamps and the three numbers."""
+
+    stamps_s: list = field(default_factory=list)
+    values: list = field(default_factory=list)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(stamps, values (n, 3)) sorted by stamp."""
+        t = np.asarray(self.stamps_s, float)
+        order = np.argsort(t, kind="stable")
+        return t[order], np.asarray(self.values, float).reshape(-1, 3)[order]
+
+
+@dataclass
 class Recording:
     """What `read_recording` returns: the run's facts and scenario, per-topic message counts,
-    state tracks and broadcast stamps per aircraft, and the last value of every diagnostics status."""
+    state tracks, commands and broadcast stamps per aircraft, and the last value of every
+    diagnostics status."""
 
     path: Path
     facts: dict[str, str]
@@ -47,6 +62,7 @@ class Recording:
     tracks: dict[str, AircraftTrack]
     broadcast_stamps: dict[str, list]
     diagnostics: dict[str, dict[str, str]]
+    commands: dict[str, CommandTrack] = field(default_factory=dict)
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -62,6 +78,7 @@ def read_recording(run) -> Recording:
     counts: Counter[str] = Counter()
     tracks: dict[str, AircraftTrack] = defaultdict(AircraftTrack)
     broadcast_stamps: dict[str, list] = defaultdict(list)
+    commands: dict[str, CommandTrack] = defaultdict(CommandTrack)
     diagnostics: dict[str, dict[str, str]] = {}
     documented = {name: topic for topic, name in json.loads(run_facts.get("topic_names", "{}")).items()}
     for recorded, msg in _decoded(run):
@@ -76,11 +93,15 @@ def read_recording(run) -> Recording:
             track.velocities_mps.append(tuple(float(v) for v in world_velocity(msg)))
         elif leaf == "broadcast":
             broadcast_stamps[aircraft].append(seconds_of(msg.header.stamp))
+        elif leaf == "cmd":
+            command = commands[aircraft]
+            command.stamps_s.append(seconds_of(msg.header.stamp))
+            command.values.append((msg.vector.x, msg.vector.y, msg.vector.z))
         elif leaf == "diagnostics":
             for status in msg.status:
                 diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
     return Recording(mcap_path_of(run), run_facts, facts.get("uavswarm.result", {}), scenario, counts, dict(tracks),
-                     dict(broadcast_stamps), diagnostics)
+                     dict(broadcast_stamps), diagnostics, dict(commands))
 
 
 def recorded_scenario(run, run_facts: dict[str, str]) -> Scenario:

@@ -1,11 +1,15 @@
 """`uavswarm stats` as text: the run's summary lines, the per-aircraft table and, with obstacles or
-avoidance, the avoidance and path-smoothness table."""
+a reference correction, the avoidance and path-smoothness table; for a circular formation, paper
+000's metrics."""
 from __future__ import annotations
+
+import math
 
 from .results import RunStats
 from .tables import Column, fmt, render
 
-AVOIDANCE_NAMES = {"apf_cbf": "APF-CBF", "apf": "APF", "cone_cbf": "collision-cone CBF", "none": "no avoidance"}
+AVOIDANCE_NAMES = {"apf_cbf": "APF-CBF", "apf": "APF", "cone_cbf": "collision-cone CBF", "apffcm": "APFfCM", "standard_apf": "standard APF",
+                   "none": "no avoidance"}
 OBSERVER_NAMES = {"fwnn": "FWNN", "neural": "plain NN", "none": "no observer"}
 
 AIRCRAFT_LABEL = Column("aircraft", lambda r: r[0], width=9, left=True)
@@ -45,7 +49,9 @@ WINDOW_LEGEND = ("window: samples within the potential's reach of an obstacle or
 
 
 def wants_avoidance_table(s: RunStats) -> bool:
-    return bool(s.obstacles) or s.avoidance != "none"
+    """Obstacles or a reference correction: paper 001's avoidance numbers (deviation from p_d and so
+    on) mean nothing to a circular formation, which follows no p_d (it has its own, `format_paper000`)."""
+    return bool(s.obstacles) or (s.avoidance != "none" and s.paper000 is None)
 
 
 def reduction(s: RunStats) -> str:
@@ -70,6 +76,8 @@ def format_stats(s: RunStats) -> str:
     ]
     if wants_avoidance_table(s):
         lines += ["", *format_avoidance(s)]
+    if s.paper000 is not None:
+        lines += ["", *format_paper000(s.paper000)]
     return "\n".join(lines)
 
 
@@ -85,4 +93,44 @@ def format_avoidance(s: RunStats) -> list[str]:
         f"              {WINDOW_LEGEND}",
         "",
         *render(avoidance_columns((AIRCRAFT_LABEL,), with_times=True), s.aircraft.items()),
+    ]
+
+
+PAIR_COLUMNS = (
+    Column("pair", lambda p: p.name, width=11, left=True),
+    Column("start", lambda p: "behind" if p.started_behind else "ahead", width=8, left=True),
+    Column("end", lambda p: "ahead" if p.ended_ahead else "behind", width=8, left=True),
+    Column("swaps", lambda p: p.order_changes, "d", 7),
+    Column("avoid s", lambda p: p.avoiding_s, ".2f", 9),
+    Column("window s", lambda p: p.window_s and f"{p.window_s[0]:.2f}-{p.window_s[1]:.2f}", width=14),
+    Column("I_course rad*s", lambda p: p.integral_course_rad_s, ".2f", 16),
+    Column("I_path m*s", lambda p: p.integral_path_m_s, ".1f", 12),
+    Column("U rad*s^2", lambda p: p.control_effort, ".2f", 11),
+    Column("chi_sum rad", lambda p: p.chi_sum_rad, ".2f", 13),
+    Column("max|chi| rad", lambda p: p.max_course_deviation_rad, ".2f", 14),
+    Column("min d m", lambda p: p.min_distance_m, ".2f", 9),
+    Column("at t s", lambda p: p.min_distance_t_s, ".2f", 8),
+)
+PAPER000_LEGEND = ("pairs: i (required ahead by the target) - i+1; window: from the pair's first avoiding sample until both are back "
+                   "within 1 m of the orbit and 5 deg of its tangent; chi: course minus the orbit's tangent course, unwrapped "
+                   "(max |chi| >= pi: a turn-around); U with alpha_chi = each aircraft's course-loop rate")
+
+
+def format_paper000(p) -> list[str]:
+    """Paper 000's numbers of a circular-formation run (`circular.Paper000Stats`)."""
+    from .circular import REFORM_PATH_TOLERANCE_M, REFORM_PHASE_TOLERANCE_RAD
+
+    threshold = "" if p.overtake_threshold_m2 is None else f", T_tresh {p.overtake_threshold_m2:g} m^2"
+    danger = "" if p.danger_radius_m is None else f" (d_o {p.danger_radius_m:g} m{threshold})"
+    reform = (f"re-formed {fmt(p.time_to_reform_s, '.2f')} s after the start (within {REFORM_PATH_TOLERANCE_M:g} m of the orbit and "
+              f"{math.degrees(REFORM_PHASE_TOLERANCE_RAD):g} deg of the slots' spacing)")
+    deviations = ", ".join(f"{a} {v:.2f}" for a, v in p.max_course_deviation_rad.items())
+    return [
+        f"paper 000     circular formation, {AVOIDANCE_NAMES.get(p.method, p.method)}{danger}; min separation {p.min_separation_m:.2f} m; "
+        f"farthest from the orbit {p.max_path_error_m:.2f} m",
+        f"              {reform}; in the target order at the end: {'yes' if p.in_target_order else 'no'}",
+        f"              max |chi| per aircraft (rad): {deviations}",
+        f"              {PAPER000_LEGEND}",
+        "",
+        *render(PAIR_COLUMNS, p.pairs),
     ]

@@ -16,6 +16,7 @@ from typing import Optional
 
 import numpy as np
 
+from .circular import CircularFlight, Paper000Stats, flight_of_recording, paper000_stats
 from .metrics import AvoidanceMetrics, FlownPath, ObstacleMargins, avoidance_metrics, inter_event, separation, tracking_errors
 from .reader import Recording, read_recording, track_arrays
 
@@ -102,11 +103,14 @@ class RunStats:
     topics: dict[str, int]
     events: dict[str, list] = field(default_factory=dict, repr=False)  # broadcast stamps per aircraft (s)
     paths: dict[str, FlownPath] = field(default_factory=dict, repr=False)
+    paper000: Optional[Paper000Stats] = None  # circular-formation runs: paper 000's metrics
+    circular_flight: Optional[CircularFlight] = field(default=None, repr=False)  # what they come from, for plots
 
     def to_jsonable(self) -> dict:
-        data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("events", "paths")}
+        data = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("events", "paths", "circular_flight")}
         data["aircraft"] = {a: dataclasses.asdict(s) for a, s in self.aircraft.items()}
         data["obstacles"] = [dataclasses.asdict(o) for o in self.obstacles]
+        data["paper000"] = None if self.paper000 is None else dataclasses.asdict(self.paper000)
         return finite_or_none(data)
 
     def to_json(self) -> str:
@@ -146,6 +150,9 @@ def run_stats(run) -> RunStats:
         qp_solves_total=None, qp_fallbacks_total=None, aircraft=aircraft, topics=dict(sorted(recording.counts.items())),
         events=recording.broadcast_stamps, paths=paths)
     stats.qp_solves_total, stats.qp_fallbacks_total = stats.total("qp_solves"), stats.total("qp_fallbacks")
+    if scenario.guidance.type == "circular_formation":
+        stats.circular_flight = flight_of_recording(recording)
+        stats.paper000 = paper000_stats(scenario, stats.circular_flight)
     return stats
 
 
