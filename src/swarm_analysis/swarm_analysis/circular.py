@@ -148,6 +148,9 @@ class PairStats:
 
 @dataclass
 class Paper000Stats:
+    orbit_center_m: list
+    orbit_radius_m: float
+    orbit_direction: int  # +1 counter-clockwise
     method: str
     danger_radius_m: Optional[float]
     overtake_threshold_m2: Optional[float]
@@ -156,7 +159,7 @@ class Paper000Stats:
     max_path_error_m: float
     min_separation_m: float
     time_to_reform_s: Optional[float]
-    in_target_order: bool  # at the last sample
+    in_target_order: bool  # at the last sample, every pair next to each other round the target (slots < π apart)
     pairs: list[PairStats] = field(default_factory=list)
 
     @property
@@ -216,7 +219,7 @@ def paper000_stats(scenario, flight: CircularFlight) -> Paper000Stats:
                    for a, b in cyclic_order(scenario))
     params = None if rule is None else rule.params
     return Paper000Stats(
-        scenario.avoidance_method, None if params is None else params.danger_radius_m,
+        [float(c) for c in centre], orbit.radius_m, direction, scenario.avoidance_method, None if params is None else params.danger_radius_m,
         params.overtake_threshold_m2 if scenario.avoidance_method == "apffcm" else None, rates,
         {a: paper000.max_course_deviation_rad(deviations[:, k]) for k, a in enumerate(flight.ids)},
         float(np.abs(errors).max()), paper000.min_separation_m(flight.positions_m), reform, bool(in_order),

@@ -94,12 +94,14 @@ def cmd_stats(args) -> int:
 
 def cmd_compare(args) -> int:
     from .compare import compare, format_comparison
-    from .plots import plot_paper001, plot_triggers
+    from .plots import plot_paper000, plot_paper001, plot_triggers
 
     result = compare(args.runs)
     print(result.to_json() if args.json else format_comparison(result), flush=True)
     if args.plots:
-        for path in [*plot_triggers(result.runs, Path(args.plots)), *plot_paper001(result.runs, Path(args.plots))]:
+        plots = [*plot_triggers(result.runs, Path(args.plots)), *plot_paper001(result.runs, Path(args.plots)),
+                 *plot_paper000(result.runs, Path(args.plots))]
+        for path in plots:
             print(f"plot: {path}", file=sys.stderr)
     return 0
 
@@ -169,8 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("compare", help="several runs as one table")
     p.add_argument("runs", nargs="+", help="run directories or .mcap files; the first periodic one is the baseline")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--plots", help="write trigger_counts.png and inter_event_intervals.png into this directory, and for "
-                                    "formation-change or obstacle scenarios trajectories.png and tracking_error.png")
+    p.add_argument("--plots", help="write trigger_counts.png and inter_event_intervals.png into this directory, for "
+                                    "formation-change or obstacle scenarios trajectories.png and tracking_error.png, and for "
+                                    "circular formations paper000_trajectories.png, paper000_pair_distance.png, "
+                                    "paper000_tprod.png and paper000_commands.png")
     p.set_defaults(func=cmd_compare)
     p = sub.add_parser("observers", help="FWNN vs plain-NN disturbance observer errors (paper 001 Fig. 10), no DDS")
     p.add_argument("--scenario", required=True, help="scenario YAML file (its guidance needs an observer section)")

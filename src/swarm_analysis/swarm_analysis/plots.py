@@ -1,5 +1,7 @@
 """The PNG figures: paper 001 Fig. 8/9 (trigger events), the flown trajectories around the obstacle
-(Fig. 12/13's view of the avoidance), Fig. 11 (tracking-error norm) and Fig. 10 (observer errors).
+(Fig. 12/13's view of the avoidance), Fig. 11 (tracking-error norm) and Fig. 10 (observer errors);
+paper 000 Fig. 5 (trajectories on the orbit), Fig. 6 (pair distance against d_o), Fig. 7 (T_prod)
+and the course and airspeed commands against the flown values.
 
 matplotlib with the Agg backend (no display needed), imported only when a figure is drawn. Inputs
 are the `RunStats` of `results.run_stats` (with their flown paths and broadcast stamps) and what
@@ -265,3 +267,131 @@ def plot_observer_errors(result: dict, out_dir: Path) -> Path:
     axes[-1].set_xlabel("t (s)")
     fig.tight_layout()
     return save(fig, out_dir / "observer_errors.png")
+
+
+def _circular_runs(runs: list[RunStats]) -> list[tuple[RunStats, str]]:
+    return [(s, label) for s, label in zip(runs, run_labels(runs)) if s.paper000 is not None]
+
+
+def _overtaking_pair(s: RunStats):
+    """The pair the figures follow: the first overtaking pair, else the first pair that avoided."""
+    pairs = s.paper000.overtaking_pairs or [p for p in s.paper000.pairs if p.window_s is not None] or s.paper000.pairs
+    return pairs[0] if pairs else None
+
+
+def plot_paper000(runs: list[RunStats], out_dir: Path) -> list[Path]:
+    """The four paper-000 figures for the circular-formation runs among `runs` (none without one)."""
+    circular = _circular_runs(runs)
+    if not circular:
+        return []
+    out_dir = output_dir(out_dir)
+    return [_paper000_trajectories(circular, out_dir), _paper000_pair_distance(circular, out_dir),
+            _paper000_ordering(circular, out_dir), _paper000_commands(circular, out_dir)]
+
+
+def _paper000_trajectories(circular, out_dir: Path) -> Path:
+    """paper000_trajectories.png (Fig. 5; Fig. 1 for the standard APF): every aircraft's path from
+    above, a panel per run, the orbit dashed, starts as circles, ends as squares."""
+    plt = pyplot()
+    fig, axes = plt.subplots(1, len(circular), figsize=(6 * len(circular), 6), squeeze=False)
+    for ax, (s, label) in zip(axes.flat, circular):
+        f = s.circular_flight
+        centre, radius, _ = _orbit_of(s)
+        _circle(ax, centre[:2], radius, fill=False, color="0.5", linestyle="--", linewidth=0.8, label="orbit")
+        for k, a in enumerate(f.ids):
+            p = f.positions_m[:, k]
+            line, = ax.plot(p[:, 0], p[:, 1], linewidth=1.0, label=a)
+            ax.plot(*p[0, :2], "o", color=line.get_color())
+            ax.plot(*p[-1, :2], "s", color=line.get_color())
+        ax.set_aspect("equal")
+        ax.set_title(f"{label}: max |chi| {max(s.paper000.max_course_deviation_rad.values()):.2f} rad")
+        ax.set_xlabel("x east (m)")
+        ax.set_ylabel("y north (m)")
+        ax.legend(fontsize="small", loc="upper right")
+    fig.suptitle("Trajectories on the orbit, from above (paper 000 Fig. 5; Fig. 1 for the standard APF)")
+    fig.tight_layout()
+    return save(fig, out_dir / "paper000_trajectories.png")
+
+
+def _orbit_of(s: RunStats):
+    """(centre, radius, direction) of the run's orbit."""
+    p = s.paper000
+    return p.orbit_center_m, p.orbit_radius_m, p.orbit_direction
+
+
+def _pair_series(s: RunStats):
+    """(times, distance, oriented T_prod) of the followed pair, and the pair."""
+    from .circular import oriented_ordering_m2
+
+    f, pair = s.circular_flight, _overtaking_pair(s)
+    i, j = f.index(pair.ahead), f.index(pair.behind)
+    centre, _, direction = _orbit_of(s)
+    distance = np.hypot(*(f.positions_m[:, i, :2] - f.positions_m[:, j, :2]).T)
+    return f.times_s, distance, oriented_ordering_m2(f.positions_m[:, i], f.positions_m[:, j], centre, direction), pair
+
+
+def _paper000_pair_distance(circular, out_dir: Path) -> Path:
+    """paper000_pair_distance.png (Fig. 6): the followed pair's distance over time, a line per run, d_o dashed."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for s, label in circular:
+        t, distance, _, pair = _pair_series(s)
+        ax.plot(t, distance, linewidth=1.0, label=f"{label} ({pair.name})")
+    danger = next((s.paper000.danger_radius_m for s, _ in circular if s.paper000.danger_radius_m is not None), None)
+    if danger is not None:
+        ax.axhline(danger, color="k", linestyle="--", linewidth=0.8, label="d_o")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("distance (m)")
+    ax.set_title("Distance between UAV i and UAV i+1 (paper 000 Fig. 6)")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return save(fig, out_dir / "paper000_pair_distance.png")
+
+
+def _paper000_ordering(circular, out_dir: Path) -> Path:
+    """paper000_tprod.png (Fig. 7): the followed pair's oriented T_prod (> 0: i ahead), T_tresh dashed."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for s, label in circular:
+        t, _, ordering, pair = _pair_series(s)
+        ax.plot(t, ordering, linewidth=1.0, label=f"{label} ({pair.name})")
+    threshold = next((s.paper000.overtake_threshold_m2 for s, _ in circular if s.paper000.overtake_threshold_m2 is not None), None)
+    if threshold is not None:
+        ax.axhline(threshold, color="k", linestyle="--", linewidth=0.8, label="T_tresh")
+    ax.axhline(0.0, color="0.5", linewidth=0.6)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("T_prod, oriented (m^2)")
+    ax.set_title("Triple product T_prod of (i, i+1); its sign change is the overtaking (paper 000 Fig. 7)")
+    ax.legend(fontsize="small")
+    fig.tight_layout()
+    return save(fig, out_dir / "paper000_tprod.png")
+
+
+def _paper000_commands(circular, out_dir: Path) -> Path:
+    """paper000_commands.png: for the followed pair, the course relative to the orbit's tangent
+    flown (solid) and commanded (dashed), and the ground speed flown against the airspeed command,
+    a column per run."""
+    from . import paper000
+
+    plt = pyplot()
+    fig, axes = plt.subplots(2, len(circular), figsize=(6 * len(circular), 7), squeeze=False, sharex=True)
+    for column, (s, label) in enumerate(circular):
+        f, pair = s.circular_flight, _overtaking_pair(s)
+        centre, _, direction = _orbit_of(s)
+        for a in (pair.ahead, pair.behind):
+            k = f.index(a)
+            flown = paper000.course_deviation_rad(f.courses_rad[:, k], f.positions_m[:, k], centre, direction)
+            lead = f.course_cmd_rad[:, k] - f.courses_rad[:, k]
+            commanded = flown + (lead + np.pi) % (2.0 * np.pi) - np.pi  # the command's turn from the flown course, wrapped
+            line, = axes[0, column].plot(f.times_s, np.degrees(flown), linewidth=1.0, label=f"{a} flown")
+            axes[0, column].plot(f.times_s, np.degrees(commanded), "--", color=line.get_color(), linewidth=0.8, label=f"{a} command")
+            axes[1, column].plot(f.times_s, f.speeds_mps[:, k], color=line.get_color(), linewidth=1.0, label=f"{a} flown (ground speed)")
+            axes[1, column].plot(f.times_s, f.airspeed_cmd_mps[:, k], "--", color=line.get_color(), linewidth=0.8, label=f"{a} command")
+        axes[0, column].set_title(f"{label}: course - orbit tangent (deg)")
+        axes[1, column].set_title(f"{label}: airspeed (m/s)")
+        axes[1, column].set_xlabel("t (s)")
+        axes[0, column].legend(fontsize="x-small")
+        axes[1, column].legend(fontsize="x-small")
+    fig.suptitle("Commands against the flown values, the overtaking pair")
+    fig.tight_layout()
+    return save(fig, out_dir / "paper000_commands.png")
