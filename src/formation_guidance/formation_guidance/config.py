@@ -61,7 +61,7 @@ class OrbitConfig(Config):
     def _slots_of_aircraft(cls, slots):
         for aircraft_id in slots or {}:
             if not AIRCRAFT_ID.match(aircraft_id):
-                raise ValueError(f"slots_deg.{aircraft_id} = {slots[aircraft_id]}: expected slots under an aircraft id uavK")
+                raise ValueError(f"{aircraft_id} = {slots[aircraft_id]}: expected slots under an aircraft id uavK")
         return slots
 
     @property

@@ -195,7 +195,7 @@ def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[floa
         _check_sliding_mode(roster, communication)
         _check_observer_grid(roster, guidance)
     if isinstance(guidance, CircularFormationConfig):
-        _check_circular_formation(file, roster)
+        _check_circular_formation(file, raw, roster)
     _section(raw, "disturbance", lambda: check_disturbance({a.model_name: a.model for a in roster}, file.disturbance))
     return Scenario(file.name, text, duration, file.step_s, _safety_distance(file, raw), file.formation, roster, guidance,
                     communication, file.disturbance, tuple(file.obstacles), avoidance)
@@ -361,7 +361,7 @@ def _check_sliding_mode(roster, communication: Communication) -> None:
                             f"(L + B nonsingular); none reaches {', '.join(unreached)}")
 
 
-def _check_circular_formation(file: ScenarioFile, roster) -> None:
+def _check_circular_formation(file: ScenarioFile, raw: dict, roster) -> None:
     """Paper 000's guidance flies an orbit by course, airspeed and altitude commands, with speeds
     every aircraft flies unclamped; it avoids aircraft, not obstacles."""
     guidance, formation = file.guidance, file.formation
@@ -371,7 +371,7 @@ def _check_circular_formation(file: ScenarioFile, roster) -> None:
         raise ScenarioError("formation.airspeed_mps", formation.airspeed_mps,
                             f"a speed within the guidance's [{guidance.min_airspeed_mps:g}, {guidance.max_airspeed_mps:g}] m/s (v_0 of the phase spacing)")
     if file.obstacles:
-        raise ScenarioError("obstacles", [o.model_dump() for o in file.obstacles], "none: guidance.type circular_formation avoids no obstacles")
+        raise ScenarioError("obstacles", raw["obstacles"], "none: guidance.type circular_formation avoids no obstacles")
     for spec in roster:
         if not isinstance(spec.model, (KinematicModel, SixDofModel)):
             raise ScenarioError(f"{spec.id}.model", spec.model_name, "a kinematic or six_dof model (guidance.type circular_formation "
