@@ -13,6 +13,13 @@ in still air and in Table 4.1 light turbulence (one shared frozen field, a numpy
 100 Hz at ≥ 10× real time. The machine's load average is recorded beside each figure: the two
 cores are shared, so a busy neighbour slows every number here.
 
+The whole stack in-process: the paper-000 scenario (ros_ws/config/paper000_circular.yaml, four
+6-DOF Zagis, circular formation with APFfCM, broadcasts every 50 ms through CDR) in the in-process
+runner, and the same with 16 generated aircraft on a 400 m orbit (slots 157 m apart), still air and
+light turbulence: plant aircraft-steps per second (each 50 ms guidance step is 5 plant steps of
+10 ms) with the guidance, the gates and the neighbour tables in the same loop, and the share of the
+wall time the plants take.
+
 Behaviour: the Zagi's wings-level trims 9-17 m/s and 30°-bank turn trims, the autopilot's gains and
 natural frequencies, and the responses to a 60° course step (against the reduced model of the
 test suite), an altitude step, airspeed steps to V_max and to the floor, and a 120 s hold in light
@@ -29,7 +36,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
+from uav_sim_node.runner import InProcessSwarm
+from uav_sim_node.scenario import resolve
 from uav_sim_node.six_dof import FlyingWingPlant
 from uav_sim_node.trim import TrimCondition, TrimError, trim
 from uav_sim_node.wind import LIGHT_LOW_ALTITUDE, WindField
@@ -60,6 +70,53 @@ def throughput(plant: FlyingWingPlant, aircraft: int, seconds: float, dt: float,
             "aircraft_steps_per_s": round(aircraft_steps / wall), "best_aircraft_steps_per_s": round(aircraft_steps / min(walls)),
             "us_per_aircraft_step": round(1e6 * wall / aircraft_steps, 1), "real_time_factor": round(seconds / wall, 2),
             "load_average_1min": loads}
+
+
+PAPER000 = REPO / "ros_ws" / "config" / "paper000_circular.yaml"
+LIGHT = {"horizontal_sigma_mps": 1.06, "horizontal_length_m": 200.0, "vertical_sigma_mps": 0.7, "vertical_length_m": 50.0}
+
+
+def stack_scenario(aircraft: int, gusts: bool, seconds: float):
+    """The paper-000 file; beyond its four aircraft the roster rule on a 400 m orbit."""
+    raw = yaml.safe_load(PAPER000.read_text())
+    raw["duration_s"] = seconds
+    if aircraft != len(raw["aircraft"]):
+        raw["formation"].pop("slots_deg")
+        raw["formation"]["radius_m"] = 400.0
+        raw["aircraft"] = [{"id": "uav1", "model": "zagi"}]
+    if gusts:
+        raw["disturbance"] = {"type": "wind", "turbulence": LIGHT, "seed": 1}
+    return resolve(yaml.safe_dump(raw, sort_keys=False), aircraft=aircraft)
+
+
+class PlantClock:
+    """Step hook that times the plants: the runner advances every plant before calling `advanced`,
+    so the time from the last `published` to `advanced` is the plants' (and the runner's bookkeeping)."""
+
+    def __init__(self):
+        self.plant_s, self._since = 0.0, None
+
+    def advanced(self, k, swarm):
+        if self._since is not None:
+            self.plant_s += time.perf_counter() - self._since
+
+    def published(self, k, t_ns, messages):
+        self._since = time.perf_counter()
+
+
+def stack_throughput(aircraft: int, gusts: bool, seconds: float) -> dict:
+    scenario = stack_scenario(aircraft, gusts, seconds)
+    swarm = InProcessSwarm(scenario)
+    clock = PlantClock()
+    load = round(os.getloadavg()[0], 2)
+    wall = swarm.run([clock])
+    plant = swarm.agents[0].plant
+    substeps = math.ceil(scenario.step_s / plant.integration_step_s - 1e-9)
+    plant_steps = aircraft * scenario.final_step * substeps
+    return {"aircraft": aircraft, "air": "light_turbulence" if gusts else "still", "simulated_s": seconds, "step_s": scenario.step_s,
+            "wall_s": round(wall, 3), "real_time_factor": round(seconds / wall, 2),
+            "plant_aircraft_steps_per_s": round(plant_steps / wall), "guidance_aircraft_steps_per_s": round(aircraft * scenario.final_step / wall),
+            "plant_share_of_wall": round(clock.plant_s / wall, 3), "load_average_1min": load}
 
 
 def trims(plant: FlyingWingPlant) -> dict:
@@ -185,6 +242,14 @@ def main() -> None:
                 print(f"{air:17s} dt={dt:.2f} N={aircraft:2d}: {run['aircraft_steps_per_s']:7d} aircraft-steps/s "
                       f"(best {run['best_aircraft_steps_per_s']}), real time ×{run['real_time_factor']} "
                       f"(load {run['load_average_1min']})")
+    stack = []
+    for gusts in (False, True):
+        for aircraft in (4, 16):
+            run = stack_throughput(aircraft, gusts, 30.0 if args.quick else 60.0)
+            stack.append(run)
+            print(f"stack {run['air']:17s} N={aircraft:2d}: {run['plant_aircraft_steps_per_s']:7d} plant aircraft-steps/s, "
+                  f"real time ×{run['real_time_factor']}, plants {100 * run['plant_share_of_wall']:.0f} % of the wall time "
+                  f"(load {run['load_average_1min']})")
     sixteen = [r for r in runs if r["aircraft"] == 16 and r["dt_s"] == 0.01]
     gains = still.autopilot.gains
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -193,6 +258,7 @@ def main() -> None:
         "machine": {"cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
                     "numpy": np.__version__},
         "throughput": runs,
+        "in_process_stack": stack,
         "aims": {"aircraft_steps_per_s_ge_20000_at_16_aircraft_100hz": {
             air["air"]: {"measured": air["aircraft_steps_per_s"], "met": air["aircraft_steps_per_s"] >= AIM_STEPS_PER_S}
             for air in sixteen}},
