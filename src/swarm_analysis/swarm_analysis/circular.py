@@ -136,6 +136,7 @@ class PairStats:
     control_effort: Optional[float] = None
     chi_sum_rad: Optional[float] = None
     max_course_deviation_rad: Optional[float] = None  # of either aircraft in the window
+    max_command_deviation_rad: Optional[float] = None  # of the course commands, likewise: the turn asked for
 
     @property
     def name(self) -> str:
@@ -226,6 +227,13 @@ def paper000_stats(scenario, flight: CircularFlight) -> Paper000Stats:
         [p for p in pairs if p.window_s is not None or p.started_behind])
 
 
+def command_deviation_rad(deviation_rad, course_cmd_rad, course_rad) -> np.ndarray:
+    """χ_c − χ_tangent, continuous with the flown deviation: the flown one plus the command's turn
+    from the flown course, wrapped into [−π, π)."""
+    turn = np.asarray(course_cmd_rad) - np.asarray(course_rad)
+    return np.asarray(deviation_rad) + (turn + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def _ordered(a: str, b: str, targets: dict[str, float]) -> tuple[str, str]:
     """(the aircraft required ahead, the other); roster order when neither is (slots π apart)."""
     return (b, a) if required_ahead(targets[b], targets[a]) else (a, b)
@@ -260,5 +268,7 @@ def _pair_stats(flight: CircularFlight, scenario, rule, rates, deviations, error
     stats.control_effort = effort
     stats.chi_sum_rad = paper000.chi_sum(dev_i, dev_j)
     stats.max_course_deviation_rad = max(paper000.max_course_deviation_rad(dev_i), paper000.max_course_deviation_rad(dev_j))
+    stats.max_command_deviation_rad = max(paper000.max_course_deviation_rad(command_deviation_rad(dev, cmd[:, n], course[:, n]))
+                                          for dev, n in ((dev_i, i), (dev_j, j)))
     return stats
 

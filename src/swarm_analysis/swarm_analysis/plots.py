@@ -372,6 +372,7 @@ def _paper000_commands(circular, out_dir: Path) -> Path:
     flown (solid) and commanded (dashed), and the ground speed flown against the airspeed command,
     a column per run."""
     from . import paper000
+    from .circular import command_deviation_rad
 
     plt = pyplot()
     fig, axes = plt.subplots(2, len(circular), figsize=(6 * len(circular), 7), squeeze=False, sharex=True)
@@ -381,8 +382,7 @@ def _paper000_commands(circular, out_dir: Path) -> Path:
         for a in (pair.ahead, pair.behind):
             k = f.index(a)
             flown = paper000.course_deviation_rad(f.courses_rad[:, k], f.positions_m[:, k], centre, direction)
-            lead = f.course_cmd_rad[:, k] - f.courses_rad[:, k]
-            commanded = flown + (lead + np.pi) % (2.0 * np.pi) - np.pi  # the command's turn from the flown course, wrapped
+            commanded = command_deviation_rad(flown, f.course_cmd_rad[:, k], f.courses_rad[:, k])
             line, = axes[0, column].plot(f.times_s, np.degrees(flown), linewidth=1.0, label=f"{a} flown")
             axes[0, column].plot(f.times_s, np.degrees(commanded), "--", color=line.get_color(), linewidth=0.8, label=f"{a} command")
             axes[1, column].plot(f.times_s, f.speeds_mps[:, k], color=line.get_color(), linewidth=1.0, label=f"{a} flown (ground speed)")

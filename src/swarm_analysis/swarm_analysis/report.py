@@ -108,12 +108,14 @@ PAIR_COLUMNS = (
     Column("U rad*s^2", lambda p: p.control_effort, ".2f", 11),
     Column("chi_sum rad", lambda p: p.chi_sum_rad, ".2f", 13),
     Column("max|chi| rad", lambda p: p.max_course_deviation_rad, ".2f", 14),
+    Column("max|chi_c| rad", lambda p: p.max_command_deviation_rad, ".2f", 16),
     Column("min d m", lambda p: p.min_distance_m, ".2f", 9),
     Column("at t s", lambda p: p.min_distance_t_s, ".2f", 8),
 )
 PAPER000_LEGEND = ("pairs: i (required ahead by the target) - i+1; window: from the pair's first avoiding sample until both are back "
                    "within 1 m of the orbit and 5 deg of its tangent; chi: course minus the orbit's tangent course, unwrapped "
-                   "(max |chi| >= pi: a turn-around); U with alpha_chi = each aircraft's course-loop rate")
+                   "(max |chi| >= pi: a turn-around; chi_c: the course command, likewise); U with alpha_chi = each aircraft's course-loop rate; "
+                   "track rms above is against the slots' absolute phases, which phase spacing does not hold")
 
 
 def format_paper000(p) -> list[str]:

@@ -28,7 +28,7 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
               "'uavK/base_link' (FLU), pose = position and attitude, twist = body-frame velocity (Odometry convention)"),
         Topic(f"{ns}/cmd", "geometry_msgs/msg/Vector3Stamped", "onboard guidance", "recorder",
               "plant input computed at this step: point_mass x = T-D, y = L cos(bank), z = L sin(bank) (N); "
-              "kinematic x = course command (rad from north), y = airspeed command (m/s), z = altitude command (m)"),
+              "kinematic and six_dof x = course command (rad from north), y = airspeed command (m/s), z = altitude command (m)"),
         Topic(f"{ns}/broadcast", "nav_msgs/msg/Odometry", "event gate", "out-neighbours, recorder",
               "shared state, sent only when the trigger fires; the n-th message of a sender is its broadcast n; "
               "orientation points along the velocity (roll 0), twist = velocity in that frame"),
@@ -38,7 +38,9 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
         Topic(f"{ns}/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "aircraft", "recorder",
               "every 1 s of simulated time and at the end: status uavK/event_comm (trigger counters and state, rejected messages), "
               "uavK/timing (step, deadline misses, lateness, CPU) and, with the paper-001 guidance, uavK/guidance "
-              "(safety-filter calls, pass-throughs, QP solves and fallbacks, last outcome, barrier h, disturbance estimate)"),
+              "(safety-filter calls, pass-throughs, QP solves and fallbacks, last outcome, barrier h, disturbance estimate); with "
+              "paper 000's circular formation uavK/guidance holds the course and airspeed commands, the orbit field's course, the "
+              "phase-spacing speed and phase error, whether it avoids and, per neighbour, the oriented T_prod and whether the pair avoids"),
     )
 
 
