@@ -90,6 +90,7 @@ class Table1Line:
     max_course_deviation_rad: Optional[float] = None
     min_distance_m: Optional[float] = None
     time_to_reform_s: Optional[float] = None
+    max_command_deviation_rad: Optional[float] = None  # the turn the guidance asked for (an autopilot may fly less)
 
 
 def table1_lines(runs: list[RunStats]) -> list[Table1Line]:
@@ -106,7 +107,8 @@ def table1_lines(runs: list[RunStats]) -> list[Table1Line]:
         for s in ours[method]:
             for pair in s.paper000.overtaking_pairs:
                 lines.append(Table1Line(method, s.run, pair.name, pair.integral_course_rad_s, pair.integral_path_m_s, pair.control_effort,
-                                        pair.chi_sum_rad, pair.max_course_deviation_rad, pair.min_distance_m, s.paper000.time_to_reform_s))
+                                        pair.chi_sum_rad, pair.max_course_deviation_rad, pair.min_distance_m, s.paper000.time_to_reform_s,
+                                        pair.max_command_deviation_rad))
     return lines
 
 
@@ -150,6 +152,7 @@ TABLE1_COLUMNS = (
     Column("U", lambda x: x.control_effort, ".2f", 9),
     Column("chi_sum rad", lambda x: x.chi_sum_rad, ".2f", 13),
     Column("max|chi| rad", lambda x: x.max_course_deviation_rad, ".2f", 14),
+    Column("max|chi_c| rad", lambda x: x.max_command_deviation_rad, ".2f", 16),
     Column("min d m", lambda x: x.min_distance_m, ".2f", 9),
     Column("re-form s", lambda x: x.time_to_reform_s, ".2f", 11),
 )

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from collision_avoidance.apffcm import Apffcm, CircularAvoidanceParams, ordering_product
-from swarm_analysis.circular import CircularFlight, cyclic_order, oriented_ordering_m2, paper000_stats, phase_errors_rad
+from swarm_analysis.circular import (CircularFlight, command_deviation_rad, cyclic_order, oriented_ordering_m2, paper000_stats,
+                                     phase_errors_rad)
 from uav_sim_node.scenario import resolve
 
 RADIUS_M, OFFSET_M, SPEED_MPS, COMMAND_OFFSET_RAD, TAU_S = 150.0, 5.0, 13.0, 0.1, 2.0
@@ -76,10 +77,21 @@ def test_the_pass_over_its_window_in_closed_form(flight):
     assert pair.avoiding_s == pytest.approx(len(active) * DT_S)
     assert pair.integral_course_rad_s == pytest.approx(0.0, abs=1e-9)
     assert pair.chi_sum_rad == pytest.approx(0.0, abs=1e-9)
+    assert pair.max_course_deviation_rad == pytest.approx(0.0, abs=1e-9)
+    assert pair.max_command_deviation_rad == pytest.approx(COMMAND_OFFSET_RAD, rel=1e-9)  # tangent flown, 0.1 rad asked for
     assert pair.integral_path_m_s == pytest.approx(OFFSET_M * (t[back - 1] - t[first]) + OFFSET_M * DT_S / 2.0, rel=1e-9)
     assert pair.control_effort == pytest.approx(2.0 * COMMAND_OFFSET_RAD * (t[back] - t[first]) * TAU_S, rel=1e-9)
     chord = (SPEED_MPS / RADIUS_M - 0.06) * RADIUS_M * DT_S  # how far the pair moves past each other in a step
     assert OFFSET_M <= pair.min_distance_m <= math.hypot(OFFSET_M, chord)
+
+
+def test_the_command_deviation_continues_the_flown_one_through_a_turn_round():
+    """χ_c − χ_tangent = χ + wrap(χ_c − χ): past ±π with the unwrapped flown deviation, and a command
+    written a full turn away from the flown course is the same command."""
+    flown = np.array([0.0, 1.0, 3.0, 3.5, 2.0 * math.pi])
+    course = np.array([0.2, -2.5, 3.1, -3.0, 1.0])
+    turn = np.array([0.3, -0.4, 0.1 + 2.0 * math.pi, 0.2 - 4.0 * math.pi, -0.5])
+    np.testing.assert_allclose(command_deviation_rad(flown, course + turn, course), flown + [0.3, -0.4, 0.1, 0.2, -0.5], atol=1e-12)
 
 
 def test_the_swarm_numbers(flight):
