@@ -123,3 +123,23 @@ def test_the_target_order_round_the_paper_formation():
     paper = resolve((Path(__file__).resolve().parents[3] / "ros_ws" / "config" / "paper000_circular.yaml").read_text())
     assert cyclic_order(paper) == [("uav1", "uav2"), ("uav2", "uav3"), ("uav3", "uav4"), ("uav4", "uav1")]
     assert cyclic_order(SCENARIO) == [("uav1", "uav2")]
+
+
+def test_the_four_paper_figures_are_written_for_circular_runs_only(flight, tmp_path):
+    """Fig. 5, 6, 7 analogues and the commands against the flown values, one panel or line per
+    circular-formation run; a run of another formation (no paper-000 numbers) gives none."""
+    from types import SimpleNamespace
+
+    from swarm_analysis.plots import plot_paper000
+
+    stats = paper000_stats(SCENARIO, flight)
+    runs = [SimpleNamespace(run=f"{m}.mcap", avoidance=m, observer="none", trigger="periodic", mode="inprocess", paper000=stats,
+                            circular_flight=flight) for m in ("apffcm", "standard_apf")]
+    paths = plot_paper000(runs, tmp_path)
+    assert [p.name for p in paths] == ["paper000_trajectories.png", "paper000_pair_distance.png", "paper000_tprod.png",
+                                       "paper000_commands.png"]
+    for path in paths:
+        data = path.read_bytes()
+        assert data.startswith(b"\x89PNG") and len(data) > 10_000, path.name
+    other = SimpleNamespace(**{**vars(runs[0]), "paper000": None})
+    assert plot_paper000([other], tmp_path / "none") == []
