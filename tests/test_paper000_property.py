@@ -10,8 +10,9 @@ the largest distance from the centre flown), and nobody collides (the Zagi's spa
 course loop has no first-order τ_χ for the floor's lag term (see tests/test_paper000_e2e.py).
 The core's own property test (formation_guidance/test/test_circular_formation.py) checks the lagged
 floor on kinematic aircraft that hear each other exactly; this one goes through the scenario loader,
-the agents, the event gate and the neighbour estimates built from CDR broadcasts. Six placements
-(about 5 s each on this machine: the 6-DOF plant in gusts is the cost).
+the agents, the event gate and the neighbour estimates built from CDR broadcasts. Three placements
+in the default suite (about 5 s of CPU each: the 6-DOF plant in gusts is the cost); the same claim
+over 20 more seeded placements is bench/paper000_placements.py (bench/results/paper000_placements.json).
 """
 from __future__ import annotations
 
@@ -39,19 +40,23 @@ DURATION_S = 100.0
 100 s covers the encounters."""
 
 
-@st.composite
-def placements(draw) -> dict[str, float]:
-    """Four phases along the direction of flight (rad), in any order, consecutive ones at least
-    MIN_GAP_RAD apart."""
-    order = draw(st.permutations(IDS))
-    weights = [draw(st.floats(0.0, 1.0)) + 1e-3 for _ in IDS]
-    slack = 2.0 * math.pi - len(IDS) * MIN_GAP_RAD
-    phase = draw(st.floats(-math.pi, math.pi))
-    out = {}
+def placement(order, weights, first_phase_rad: float) -> dict[str, float]:
+    """Phases along the direction of flight (rad) of the aircraft in `order` from `first_phase_rad`
+    on, consecutive ones MIN_GAP_RAD apart plus the shares (`weights`, positive) of the slack
+    round the orbit: every placement with consecutive aircraft at least MIN_GAP_RAD apart, drawn
+    constructively (no filtering)."""
+    slack = 2.0 * math.pi - len(order) * MIN_GAP_RAD
+    phase, out = first_phase_rad, {}
     for aircraft, weight in zip(order, weights):
         out[aircraft] = phase
         phase += MIN_GAP_RAD + slack * weight / sum(weights)
     return out
+
+
+@st.composite
+def placements(draw) -> dict[str, float]:
+    """Four phases in any order (`placement`)."""
+    return placement(draw(st.permutations(IDS)), [draw(st.floats(0.0, 1.0)) + 1e-3 for _ in IDS], draw(st.floats(-math.pi, math.pi)))
 
 
 def gusty_scenario(phases: dict[str, float], seed: int):
@@ -76,7 +81,7 @@ def test_the_base_scenario_flies_clockwise_six_dof_aircraft():
     assert {a.model.kind for a in scenario.aircraft} == {"six_dof"}
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=3, deadline=None)
 @given(placements(), st.integers(0, 2**16))
 def test_apffcm_keeps_every_pair_above_the_floor_from_any_placement_in_gusts(phases, seed):
     scenario = gusty_scenario(phases, seed)
