@@ -3,7 +3,7 @@
 #
 #   ros_ws/launch/swarm.sh --scenario FILE [--aircraft N] [--mode lockstep|realtime]
 #                          [--duration S] [--trigger periodic|static|dynamic]
-#                          [--avoidance apf_cbf|apf|cone_cbf|none] [--observer fwnn|neural|none]
+#                          [--avoidance apf_cbf|apf|cone_cbf|apffcm|standard_apf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
 #                          [--ros-args ARGS... [--]]
 #
