@@ -16,8 +16,8 @@ paper-000 numbers, `swarm_analysis.circular`):
 - all aircraft back on the orbit in the target order: at the end every aircraft within
   ORBIT_BOUND_M of the orbit, every relative phase within PHASE_BOUND_RAD of its slot's, and every
   pair next to each other round the target formation in that order.
-Wall time on a loaded 2-core machine: about 50 s for both runs (47 s of CPU, the aircraft processes'
-included).
+Wall time on a loaded 2-core machine: 55-90 s for both runs, with the load (47-51 s of CPU, the
+aircraft processes' included).
 """
 from __future__ import annotations
 
