@@ -116,3 +116,25 @@ def test_back_on_the_orbit_in_the_target_order(stats, scenario):
     assert np.abs(phase_errors_rad(flight, scenario)[-1]).max() <= PHASE_BOUND_RAD
     assert stats.paper000.in_target_order
     assert stats.paper000.time_to_reform_s is not None
+
+
+def test_compare_puts_both_recordings_beside_table_1(lockstep_run, inprocess_run, capsys):
+    """`uavswarm compare --json` on the two recordings: the paper's rows, and ours from each run,
+    the same pair with the same numbers (lockstep ≡ in-process); only APFfCM's turn-around claim
+    can be decided without a standard-APF run."""
+    import json
+
+    from swarm_analysis import cli
+
+    assert cli.main(["compare", "--json", str(lockstep_run), str(inprocess_run)]) == 0
+    result = json.loads(capsys.readouterr().out)
+    lines = result["paper000_table1"]
+    assert [(x["method"], x["source"] == "paper") for x in lines] == [("apffcm", True), ("apffcm", False), ("apffcm", False),
+                                                                      ("standard_apf", True)]
+    ours = [{k: v for k, v in x.items() if k != "source"} for x in lines[1:3]]
+    assert ours[0]["pair"] == "uav1-uav2"
+    for key, value in ours[0].items():
+        assert ours[1][key] == (value if not isinstance(value, float) else pytest.approx(value, abs=1e-9)), key
+    claims = {c["claim"]: c["ours"] for c in result["paper000_claims"]}
+    assert claims.pop("APFfCM does not turn round (max |chi| < pi)") is True
+    assert set(claims.values()) == {None}
