@@ -1,4 +1,4 @@
-# Packaged copy of /work/shared/data/zagi_flying_wing.yaml (uavswarm shared data), values unchanged.
+# Packaged copy of the project's shared data file zagi_flying_wing.yaml (values unchanged).
 # Source: R. W. Beard and T. W. McLain, "Small Unmanned Aircraft: Theory and Practice", Princeton
 # University Press, 2012, Appendix E (Zagi flying wing). How uav_sim_node.flying_wing reads each entry,
 # and the two corrections it makes (the elevon drag made even in delta_e; C_n_beta recomputed from the
