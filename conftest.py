@@ -1,11 +1,13 @@
 """Test-suite settings shared by every test directory.
 
-Under CI the property tests run derandomised: the same examples every run, so a submission's
+No hypothesis deadlines: a property test asserts behaviour, not speed (speed targets are
+benchmarks), and on a busy 2-core machine an example's wall time says nothing about the code.
+Under CI the property tests run derandomised too: the same examples every run, so a submission's
 result does not depend on the draw (locally they keep exploring new examples)."""
 import os
 
 from hypothesis import settings
 
-settings.register_profile("ci", derandomize=True)
-if os.environ.get("CI"):
-    settings.load_profile("ci")
+settings.register_profile("suite", deadline=None)
+settings.register_profile("ci", parent=settings.get_profile("suite"), derandomize=True)
+settings.load_profile("ci" if os.environ.get("CI") else "suite")
