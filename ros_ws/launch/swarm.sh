@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Launch one uavswarm run: a recorder, a lockstep clock (lockstep mode) and N aircraft processes.
+# Launch one uavswarm run: a recorder, a lockstep clock (lockstep mode), N aircraft processes and,
+# when the scenario plans routes (a planner section), the planner node.
 #
 #   ros_ws/launch/swarm.sh --scenario FILE [--aircraft N] [--mode lockstep|realtime]
 #                          [--duration S] [--trigger periodic|static|dynamic]
@@ -66,6 +67,7 @@ facts=$("$PY" -m swarm_analysis.cli describe "$scenario" "${overrides[@]}") || e
 scenario_name=$(sed -n 's/^name=//p' <<<"$facts")
 sim_duration=$(sed -n 's/^duration_s=//p' <<<"$facts")
 read -r -a ids <<<"$(sed -n 's/^aircraft=//p' <<<"$facts")"
+planner=$(sed -n 's/^planner=//p' <<<"$facts")
 [ -n "$timeout" ] || timeout=$("$PY" -c "import sys; print(int(120 + 20 * float(sys.argv[1]) + 2 * int(sys.argv[2])))" "$sim_duration" "${#ids[@]}")
 
 [ -n "$name" ] || name="${scenario_name}_${mode}${trigger:+_$trigger}${avoidance:+_$avoidance}${observer:+_$observer}_$(date +%Y%m%d-%H%M%S)_$$"
@@ -120,6 +122,10 @@ else
 fi
 recorder_pid=$!
 pids+=("$recorder_pid")
+if [ "$planner" = true ]; then
+  "$PY" -m uav_sim_node.nodes.planner "${common[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/planner.log" 2>&1 &
+  pids+=($!)
+fi
 if [ "$mode" = lockstep ]; then
   "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
   pids+=($!)
@@ -175,7 +181,7 @@ fi
 [ $interrupted -eq 1 ] && exit 130
 if [ $failed -gt 0 ] || [ $infrastructure_failed -eq 1 ] || [ $timed_out -eq 1 ] || [ $left_running -gt 0 ]; then
   [ $failed -gt 0 ] && echo "swarm.sh: $failed aircraft process(es) failed (see $run_dir/logs/)" >&2
-  [ $infrastructure_failed -eq 1 ] && echo "swarm.sh: the recorder or the clock failed (see $run_dir/logs/)" >&2
+  [ $infrastructure_failed -eq 1 ] && echo "swarm.sh: the recorder, the clock or the planner failed (see $run_dir/logs/)" >&2
   exit 1
 fi
 exit 0

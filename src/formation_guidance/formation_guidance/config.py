@@ -3,8 +3,10 @@ observers built from them.
 
     formation: {type: orbit, center_m, radius_m, airspeed_mps, direction}
              | {type: formation_change, start_m, velocity_mps, stage_times_s, time_constant_s, offsets_m}
+             | {type: planned_routes}                  the planner's routes (paper 002)
     guidance:  {type: reference_tracking, <gains>}
              | {type: sliding_mode, surface_per_s, position_per_s2, reaching_per_s, observer: {...}}
+             | {type: path_following, line_gain_per_m, approach_angle_deg, orbit_gain}
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
 from .observer import FiniteTimeDisturbanceObserver, NeuralNetworkObserver, ObserverGains
+from .path_following import VectorFieldGains
 from .references import FormationChangeReference, OrbitReference, Reference
 from .sliding_mode import SlidingModeGains, SlidingModeTracker
 from .tracking import TrackingGains
@@ -108,7 +111,18 @@ class FormationChangeConfig(Config):
                                         self.time_constant_s)
 
 
-Formation = Annotated[Union[OrbitConfig, FormationChangeConfig], Field(discriminator="type")]
+class PlannedRoutesConfig(Config):
+    """Paper 002: every aircraft flies the route the planner plans for it (the `planner:`
+    section), p_d(t) being that route at the aircraft's airspeed from its departure. The scenario
+    loader builds p_d from the plan; this section only says so."""
+
+    type: Literal["planned_routes"]
+
+    def slot_phase_rad(self, _index: int, _count: int) -> float:
+        return 0.0
+
+
+Formation = Annotated[Union[OrbitConfig, FormationChangeConfig, PlannedRoutesConfig], Field(discriminator="type")]
 
 
 # ----------------------------------------------------------------------------- guidance
@@ -199,7 +213,21 @@ class SlidingModeConfig(Config):
         return self.model_copy(update={"observer": self.observer.model_copy(update={"type": kind})})
 
 
-Guidance = Annotated[Union[ReferenceTrackingConfig, SlidingModeConfig], Field(discriminator="type")]
+class PathFollowingConfig(Config):
+    """Beard & McLain ch. 10-11: straight-line and orbit vector fields over the route's lines and
+    arcs, switched by half-plane tests (`path_following.PathFollowingGuidance`)."""
+
+    type: Literal["path_following"]
+    line_gain_per_m: float = Field(gt=0.0, description="k_path of the straight-line field (1/m)")
+    approach_angle_deg: float = Field(gt=0.0, le=90.0, description="χ_∞, the course far from a line relative to it (deg)")
+    orbit_gain: float = Field(gt=0.0, description="k_orbit of the orbit field (dimensionless)")
+
+    @property
+    def gains(self) -> VectorFieldGains:
+        return VectorFieldGains(self.line_gain_per_m, math.radians(self.approach_angle_deg), self.orbit_gain)
+
+
+Guidance = Annotated[Union[ReferenceTrackingConfig, SlidingModeConfig, PathFollowingConfig], Field(discriminator="type")]
 
 
 def observer_type(guidance) -> str:

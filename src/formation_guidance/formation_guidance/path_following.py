@@ -272,6 +272,117 @@ def _vector3(value, name: str) -> np.ndarray:
     return vector
 
 
+def segments_through_poses(poses, straight_tolerance_rad: float = 1e-9) -> list[Segment]:
+    """The lines and arcs through consecutive poses (x, y, z, yaw; ENU, yaw counter-clockwise
+    from east), read as circular interpolation: from each pose the path goes to the next one
+    straight (equal yaws, within `straight_tolerance_rad`) or on the one arc that leaves the pose
+    tangentially through the next, turning by the yaw change ψ₁ − ψ₀ (|turn| < π), of radius
+    ρ = c/(2 sin(|turn|/2)) for the horizontal chord c, climbing linearly. (How a planner route
+    travels as a nav_msgs/Path: `planner.route.joint_poses` writes such poses.)
+
+    A pose pair that is not of that form — the chord's bearing is not ψ₀ + turn/2, as it is for
+    any arc tangent to the first pose and for a line — is refused with the index of the pair."""
+    array = np.asarray(poses, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 4 or len(array) < 2 or not np.isfinite(array).all():
+        raise ValueError(f"poses of shape {array.shape}: expected at least two finite poses (x_m, y_m, z_m, yaw_rad)")
+    segments: list[Segment] = []
+    for k, ((x0, y0, z0, yaw0), (x1, y1, z1, yaw1)) in enumerate(zip(array, array[1:])):
+        chord = math.hypot(x1 - x0, y1 - y0)
+        if chord == 0.0:
+            continue  # a repeated pose: nothing to fly between them
+        turn = wrap_angle(yaw1 - yaw0)
+        bearing_error = wrap_angle(math.atan2(y1 - y0, x1 - x0) - yaw0 - turn / 2.0)
+        if abs(bearing_error) > CHORD_BEARING_TOLERANCE_RAD or abs(turn) >= math.pi - CHORD_BEARING_TOLERANCE_RAD:
+            raise ValueError(f"poses[{k}] → poses[{k + 1}] = {array[k].tolist()} → {array[k + 1].tolist()}: expected the next pose on "
+                             f"the line or arc leaving pose {k} tangentially (chord bearing ψ₀ + turn/2, off by {bearing_error:.3g} rad; "
+                             "turn below π)")
+        if abs(turn) <= straight_tolerance_rad:
+            start, end = np.array([x0, y0, z0]), np.array([x1, y1, z1])
+            length = float(np.linalg.norm(end - start))
+            segments.append(LineSegment(start, (end - start) / length, length))
+            continue
+        direction = 1 if turn > 0.0 else -1
+        radius = chord / (2.0 * math.sin(abs(turn) / 2.0))
+        centre = [x0 - direction * radius * math.sin(yaw0), y0 + direction * radius * math.cos(yaw0), z0]
+        segments.append(ArcSegment(centre, radius, direction, yaw0 - direction * math.pi / 2.0, abs(turn), z1 - z0))
+    if not segments:
+        raise ValueError(f"poses = {array.tolist()}: expected at least two distinct positions")
+    return segments
+
+
+CHORD_BEARING_TOLERANCE_RAD = 1e-6
+"""How far a chord's bearing may be from ψ₀ + turn/2 (round-off of poses written as floats; a
+pose pair that is not circular interpolation is off by far more)."""
+
+
+def run_out(segments: Sequence[Segment], length_m: float) -> LineSegment:
+    """The level line from the end of the last segment along its horizontal end tangent: what the
+    aircraft flies past its goal (instead of orbiting the last arc)."""
+    last = segments[-1]
+    heading = np.array([last.end_tangent[0], last.end_tangent[1], 0.0])
+    return LineSegment(last.end_m, heading / np.linalg.norm(heading), length_m)
+
+
+@dataclass(frozen=True)
+class FollowingEnvelope:
+    """What the fields above guarantee for a path of lines and arcs of radius ≥ `radius_m`,
+    flown from on the path at `speed_mps` by a plant with a first-order course hold of time
+    constant `course_time_constant_s` and a zero-order hold of the command over `step_s`.
+
+    Derivation (the linearised loops of the module docstring; both need ζ ≥ 1: `critically_damped`):
+      - on an arc the held command lags the turning field by V dt/(2ρ) on average, which the
+        orbit field makes up at the offset e_lag = V dt/(2 k_orbit);
+      - a half-plane is seen up to one step late, δ ≤ V dt past the joint. The worst joint is a
+        reversal of turn (arc to arc the other way): δ past it the aircraft is off the new arc
+        by δ²/(2ρ) + δ²/(2ρ) = δ²/ρ with a course error of 2δ/ρ; a loop with ζ ≥ 1 turns that
+        rate V·2δ/ρ into an excursion of at most V (2δ/ρ) 2ζτ/e (the peak of its response to
+        an initial rate, at t = 1/ω_n = 2ζτ), and the offset and the lag's change of side
+        (from e_lag inside the new arc to e_lag outside) decay without overshoot.
+    So |e| ≤ V dt/(2 k_orbit) + (V dt)²/ρ + 4 ζ τ V² dt/(e ρ) (ζ of the orbit loop at ρ); a
+    line-to-arc joint gives half the last two terms. No turn asks the course hold for more than
+    V/ρ + 2 V dt/(ρ τ) (the feed-forward and the course error after a reversal over τ):
+    `peak_turn_rate_radps`, which must stay within the plant's limit for the bound to hold."""
+
+    speed_mps: float
+    step_s: float
+    radius_m: float
+    course_time_constant_s: float
+    gains: VectorFieldGains
+
+    @property
+    def line_damping_ratio(self) -> float:
+        return self.gains.line_damping_ratio(self.speed_mps, self.course_time_constant_s)
+
+    @property
+    def orbit_damping_ratio(self) -> float:
+        return self.gains.orbit_damping_ratio(self.speed_mps, self.radius_m, self.course_time_constant_s)
+
+    @property
+    def critically_damped(self) -> bool:
+        return self.line_damping_ratio >= 1.0 and self.orbit_damping_ratio >= 1.0
+
+    @property
+    def cross_track_bound_m(self) -> float:
+        v, dt, rho, tau = self.speed_mps, self.step_s, self.radius_m, self.course_time_constant_s
+        return (v * dt / (2.0 * self.gains.orbit_gain) + (v * dt) ** 2 / rho
+                + 4.0 * self.orbit_damping_ratio * tau * v * v * dt / (math.e * rho))
+
+    @property
+    def peak_turn_rate_radps(self) -> float:
+        v, rho = self.speed_mps, self.radius_m
+        return v / rho + 2.0 * v * self.step_s / (rho * self.course_time_constant_s)
+
+    @property
+    def max_line_gain_per_m(self) -> float:
+        """k_path ≤ π/(8 χ_∞ V τ): the largest line gain with ζ ≥ 1."""
+        return math.pi / (8.0 * self.gains.approach_angle_rad * self.speed_mps * self.course_time_constant_s)
+
+    @property
+    def max_orbit_gain(self) -> float:
+        """k_orbit ≤ ρ/(4 V τ): the largest orbit gain with ζ ≥ 1."""
+        return self.radius_m / (4.0 * self.speed_mps * self.course_time_constant_s)
+
+
 # ----------------------------------------------------------------------------- path manager
 
 @dataclass(frozen=True)

@@ -34,12 +34,14 @@ from .route import Route
 class DeconflictionSettings:
     """delay_step_s / max_delay_s: the departure delays tried; resolution_m: see the module
     docstring; offsets: distances of intermediate points from the conflict, as multiples of
-    (separation + turn radius)."""
+    (separation + turn radius); delays: whether a departure delay may resolve a conflict at all
+    (not for aircraft that are airborne from the start: only an intermediate point then)."""
 
     delay_step_s: float = 2.0
     max_delay_s: float = 120.0
     resolution_m: float = 1.0
     offsets: tuple[float, ...] = (1.0, 2.0, 3.0)
+    delays: bool = True
 
     def __post_init__(self):
         for name in ("delay_step_s", "max_delay_s", "resolution_m"):
@@ -81,6 +83,38 @@ class TimedRoute:
         airborne = (s >= 0.0) & (s <= self.route.length_m * (1.0 + 1e-12) + 1e-9)
         p = self.route.position(np.clip(s, 0.0, self.route.length_m)) + np.array([0.0, 0.0, self.altitude_m])
         return np.where(airborne[..., None], p, np.nan)
+
+    def sample(self, t_s: float) -> RouteSample:
+        """Where the plan has the aircraft at time `t_s`, as a reference trajectory (position,
+        velocity, acceleration; ENU, SI): on the route at s = V (t − τ); at the start, still,
+        before departure; after arrival straight on along the goal's tangent at V, which is what
+        a path follower does past its last segment. The acceleration V² dT/ds is the central
+        difference of the tangent over ±DERIVATIVE_STEP_M (exact on lines and arcs away from
+        their joints, the mean of both sides at a joint, where the curvature jumps)."""
+        length = self.route.length_m
+        s = self.airspeed_mps * (t_s - self.delay_s)
+        lift = np.array([0.0, 0.0, self.altitude_m])
+        if s <= 0.0:
+            return RouteSample(self.route.start_m + lift, np.zeros(3), np.zeros(3))
+        if s >= length:
+            tangent = self.route.tangent(length)
+            return RouteSample(self.route.end_m + lift + (s - length) * tangent, self.airspeed_mps * tangent, np.zeros(3))
+        h = min(DERIVATIVE_STEP_M, s, length - s)
+        turning = (self.route.tangent(s + h) - self.route.tangent(s - h)) / (2.0 * h) if h > 0.0 else np.zeros(3)
+        return RouteSample(self.route.position(s) + lift, self.airspeed_mps * self.route.tangent(s), self.airspeed_mps**2 * turning)
+
+
+DERIVATIVE_STEP_M = 1e-3
+"""Arc-length step of `TimedRoute.sample`'s acceleration (m)."""
+
+
+@dataclass(frozen=True)
+class RouteSample:
+    """A timed route's reference sample: position (m), velocity (m/s) and acceleration (m/s²), ENU."""
+
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    acceleration_mps2: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -167,7 +201,8 @@ def deconflict_one(timed: TimedRoute, fixed, separation_m: float, replanner: Rep
     conflict = _closest_to(timed, fixed, settings.resolution_m)
     if conflict.bound_m >= separation_m:
         return Deconflicted(timed, "none", conflict.distance_m)
-    options = [(c, name) for c, name in ((_by_delay(timed, fixed, separation_m, settings), "delay"),
+    delayed = _by_delay(timed, fixed, separation_m, settings) if settings.delays else None
+    options = [(c, name) for c, name in ((delayed, "delay"),
                                          (_by_intermediate_point(timed, conflict, fixed, separation_m, replanner, settings),
                                           "intermediate point")) if c is not None]
     if not options:
@@ -187,7 +222,13 @@ def deconflict(timed_routes, separation_m: float, replanners, settings: Deconfli
     for k, (timed, replanner) in enumerate(zip(timed_routes, replanners)):
         result = deconflict_one(timed, [d.timed for d in done], separation_m, replanner, settings)
         if result is None:
-            raise NoRouteError(f"route {k} cannot be kept {separation_m} m from the routes before it: no departure "
-                               f"delay up to {settings.max_delay_s} s and no intermediate point clears the conflict")
+            raise NoRouteError(f"route {k} cannot be kept {separation_m} m from the routes before it: {resolutions_tried(settings)} "
+                               "clears the conflict")
         done.append(result)
     return done
+
+
+def resolutions_tried(settings: DeconflictionSettings) -> str:
+    """What was tried to resolve a conflict, for the error that none did."""
+    return (f"no departure delay up to {settings.max_delay_s} s and no intermediate point" if settings.delays
+            else "no intermediate point (departure delays are not allowed)")

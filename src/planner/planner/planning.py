@@ -28,11 +28,12 @@ from dataclasses import dataclass
 import networkx as nx
 import numpy as np
 
-from .deconfliction import DeconflictionSettings, TimedRoute, closest_approach, deconflict_one
+from .deconfliction import DeconflictionSettings, TimedRoute, closest_approach, deconflict_one, resolutions_tried
 from .errors import NoRouteError
 from .obstacles import Cylinder, KeepOut, Polygon
 from .ph import tuned_ph_quintic
 from .replanning import Replanner, ReplanSettings, WaypointRoute
+from .route import joint_poses
 from .threats import AirDefenceZone, EWZone, suppression_probability
 from .zone_graph import (ClusterSettings, FlightArea, ZoneClusters, ZoneGrid, cell_paths, cluster_zones,
                          distinct_cell_paths, edge_suppression, path_suppression, route_graph, segment_keeps_clear)
@@ -188,6 +189,14 @@ class AircraftPlan:
     @property
     def timed(self) -> TimedRoute:
         return TimedRoute(self.flown.route, self.task.airspeed_mps, self.delay_s, self.task.altitude_m)
+
+    def route_poses(self, max_turn_rad: float = math.pi / 8.0) -> tuple[np.ndarray, np.ndarray]:
+        """(times, poses) of the flown route for a path manager (`route.joint_poses`: every joint,
+        arcs cut into pieces of at most `max_turn_rad`): poses (n, 4) x, y, z, yaw at `altitude_m`,
+        times (n,) when the plan has the aircraft there (departure + s/V, s)."""
+        s, poses = joint_poses(self.flown.route, max_turn_rad)
+        poses[:, 2] += self.task.altitude_m
+        return self.delay_s + s / self.task.airspeed_mps, poses
 
     def reference_poses(self, step_m: float) -> np.ndarray:
         """(n, 4) x, y, z, yaw of the flown route at `altitude_m`, at most `step_m` apart."""
@@ -350,8 +359,7 @@ def _flown(task: AircraftTask, ranked, fixed, problem: PlanningProblem, keep_out
                                                                                        candidate.graph_suppression, problem)
             return AircraftPlan(task, ranked, flown, rank, result.timed.delay_s, result.resolution, result.closest_m)
     raise NoRouteError(f"{task.aircraft_id}: none of its {len(ranked)} ranked routes can be kept {settings.separation_m} m "
-                       f"from the aircraft planned before it, by a delay up to {settings.deconfliction.max_delay_s} s or "
-                       "an intermediate point")
+                       f"from the aircraft planned before it: {resolutions_tried(settings.deconfliction)} clears the conflict")
 
 
 def plan_scenario(problem: PlanningProblem) -> Plan:

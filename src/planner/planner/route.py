@@ -372,3 +372,35 @@ class Chain(Route):
     @property
     def end_m(self) -> np.ndarray:
         return self.parts[-1].end_m
+
+
+def joint_poses(route: Route, max_turn_rad: float = math.pi / 8.0, chord_error_m: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """The route as the poses a path manager needs to rebuild its lines and arcs: (s, poses) with
+    s the arc lengths (n,) and poses (n, 4) x, y, z, yaw (ENU; yaw of the tangent), from start to
+    end, every joint between `segments(chord_error_m)` included and each arc cut into equal pieces
+    of at most `max_turn_rad` (< π).
+
+    Between consecutive poses the route is then either the straight line joining them (equal
+    yaws) or the one circular arc leaving the first pose tangentially through the second (its
+    turn is the yaw change, its radius chord / (2 sin(turn/2))), climbing linearly: circular
+    interpolation, so the list rebuilds the route exactly (PH legs: their chords)."""
+    if not 0.0 < max_turn_rad < math.pi:
+        raise ValueError(f"max_turn_rad = {max_turn_rad}: expected an angle in (0, π) rad")
+    s_offsets, poses = [], []
+    s = 0.0
+    for piece in route.segments(chord_error_m) or (Line(route.start_m, route.tangent(0.0), 0.0),):
+        pieces = 1 if isinstance(piece, Line) else max(1, math.ceil(piece.sweep_rad / max_turn_rad - 1e-12))
+        for k in range(pieces):
+            s_local = piece.length_m * k / pieces
+            s_offsets.append(s + s_local)
+            poses.append(_pose_at(piece, s_local))
+        s += piece.length_m
+        last = piece
+    s_offsets.append(s)
+    poses.append(_pose_at(last, last.length_m))
+    return np.array(s_offsets), np.array(poses)
+
+
+def _pose_at(piece: Line | Arc, s_m: float) -> tuple[float, float, float, float]:
+    x, y, z = piece.position(s_m)
+    return float(x), float(y), float(z), float(piece.yaw(s_m))

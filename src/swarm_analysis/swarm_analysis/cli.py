@@ -9,6 +9,7 @@
     uavswarm recover RUN                                     complete a recording whose recorder was killed
     uavswarm topics                                          the topic table
     uavswarm roster FILE [--aircraft N]                      aircraft ids, one per line
+    uavswarm plan --scenario FILE [--aircraft N] [--out DIR] [--json]   paper 002: ranked routes, and their map as a PNG
 """
 from __future__ import annotations
 
@@ -63,9 +64,27 @@ def cmd_roster(args) -> int:
 
 
 def cmd_describe(args) -> int:
-    """What a launcher needs of a scenario, one `key=value` per line (after validating it whole)."""
+    """What a launcher needs of a scenario, one `key=value` per line (after validating it whole,
+    and with planned routes after planning them: a scenario without a route starts nothing)."""
     scenario = from_arguments(args)
-    print(f"name={scenario.name}\nduration_s={scenario.duration_s!r}\naircraft={' '.join(scenario.ids)}")
+    if scenario.flies_routes:
+        scenario.plan
+    print(f"name={scenario.name}\nduration_s={scenario.duration_s!r}\naircraft={' '.join(scenario.ids)}\n"
+          f"planner={str(scenario.flies_routes).lower()}")
+    return 0
+
+
+def cmd_plan(args) -> int:
+    """Paper 002's planner on the scenario: the ranked routes of every aircraft (the one flown
+    marked), and with --out the map `plan.png` and the table `plan.json` in DIR."""
+    from .planning import format_plan, plan_json, write_plan
+
+    scenario = from_arguments(args)
+    plan = scenario.plan
+    print(plan_json(plan) if args.json else format_plan(plan))
+    if args.out:
+        for path in write_plan(plan, Path(args.out), scenario.name):
+            print(f"wrote: {path}", file=sys.stderr)
     return 0
 
 
@@ -191,6 +210,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("recover", help="complete a recording whose recorder was killed before closing it")
     p.add_argument("run", help="run directory or .mcap file")
     p.set_defaults(func=cmd_recover)
+    p = sub.add_parser("plan", help="paper 002: plan the scenario's routes, print them ranked, draw their map")
+    add_arguments(p)
+    p.add_argument("--out", help="write plan.png (zones, clusters, obstacles, routes) and plan.json into this directory")
+    p.add_argument("--json", action="store_true", help="print the ranked routes as JSON")
+    p.set_defaults(func=cmd_plan)
     p = sub.add_parser("topics", help="print the topic table")
     p.set_defaults(func=cmd_topics)
     return parser

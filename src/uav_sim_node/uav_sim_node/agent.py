@@ -16,7 +16,8 @@ import numpy as np
 from collision_avoidance import Spheres, unfiltered_correction
 from event_comm import BroadcastGate, BroadcastReport, NeighbourTable, estimator_named
 from formation_guidance import FormationGuidance, Reference, ReferenceTracker
-from formation_guidance.config import SlidingModeConfig
+from formation_guidance.config import PathFollowingConfig, SlidingModeConfig
+from formation_guidance.path_following import PathFollowingGuidance, run_out, segments_through_poses
 
 from .frames import course_to_yaw
 from .plants import Kinematics
@@ -73,19 +74,30 @@ def build_plant(spec: AircraftSpec, scenario: Scenario):
     return spec.model.plant(spec.mass_kg, scenario.disturbance.at(spec.index))
 
 
-def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
+def build_agent(scenario: Scenario, aircraft_id: str, route_poses: Optional[np.ndarray] = None) -> AircraftAgent:
+    """`route_poses`: with planned routes, the (n, 4) poses of the aircraft's /uavK/reference
+    (`wire.route_poses`), the route it flies; the agent never plans."""
     spec = scenario.spec(aircraft_id)
     plant = build_plant(spec, scenario)
     init = spec.initial
     state = plant.initial_state(init.position_m, init.airspeed_mps, course_to_yaw(init.course_rad), init.flight_path_rad)
-    build_guidance = build_formation_guidance if isinstance(scenario.guidance, SlidingModeConfig) else build_reference_tracker
-    guidance = build_guidance(scenario, spec, plant, state)
+    if isinstance(scenario.guidance, PathFollowingConfig):
+        guidance = build_path_following(scenario, spec, plant, route_poses)
+    else:
+        build_guidance = build_formation_guidance if isinstance(scenario.guidance, SlidingModeConfig) else build_reference_tracker
+        guidance = build_guidance(scenario, spec, plant, state)
     comm = scenario.communication
     in_neighbours = [s for s, _ in comm.in_edges[aircraft_id]]
-    own_estimate = estimator_named(comm.estimator, scenario.desired_trajectory(spec.id))
+    own_estimate = _estimator(scenario, spec.id)
     gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate))
-    neighbours = NeighbourTable(in_neighbours, {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s in in_neighbours})
+    neighbours = NeighbourTable(in_neighbours, {s: _estimator(scenario, s) for s in in_neighbours})
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
+
+
+def _estimator(scenario: Scenario, aircraft_id: str):
+    """The receivers' estimator of `aircraft_id`; only reference_offset reads its p_d."""
+    estimator = scenario.communication.estimator
+    return estimator_named(estimator, scenario.desired_trajectory(aircraft_id) if estimator == "reference_offset" else None)
 
 
 def _neighbour_references(scenario: Scenario, aircraft_id: str) -> dict[str, Reference]:
@@ -120,3 +132,14 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
                              shares, radius_m, guidance.tracker(comm.pinning[spec.id]), correction, obstacles,
                              guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s, guidance.sampled_errors,
                              protects_references=avoidance is not None and avoidance.decides_acceleration)
+
+
+def build_path_following(scenario: Scenario, spec: AircraftSpec, plant, route_poses: Optional[np.ndarray]) -> PathFollowingGuidance:
+    """Paper 002's routes flown by B&M's vector fields: the route's lines and arcs, then on past
+    the goal along its heading (a run-out as long as the whole run), at the planned airspeed."""
+    if route_poses is None:
+        raise ValueError(f"{spec.id}: path_following needs the aircraft's route (its /uavK/reference)")
+    task = scenario.planner.aircraft[spec.id]
+    segments = segments_through_poses(route_poses)
+    segments.append(run_out(segments, task.airspeed_mps * scenario.duration_s))
+    return PathFollowingGuidance(plant, segments, task.airspeed_mps, scenario.guidance.gains)

@@ -59,11 +59,13 @@ def parse_tick(data, roster: tuple[str, ...]) -> tuple[int, dict[str, int]]:
 class RecorderLedger:
     """What the recorder must hold before it acknowledges step k: for every aircraft k+1 states,
     min(k+1, K) commands (none at the final step K), the n_j(k) broadcasts that tick k+1 (or
-    the end tick, for k = K) announces, and the diagnostics due by step k. The recorder hears no
-    acks: the next tick tells it everything they would."""
+    the end tick, for k = K) announces, and the diagnostics due by step k; and the topics
+    `required_once` (the planner's latched routes and markers) before any step. The recorder
+    hears no acks: the next tick tells it everything they would."""
 
-    def __init__(self, aircraft_ids: Iterable[str], diagnostics_every: int, final_step: int):
+    def __init__(self, aircraft_ids: Iterable[str], diagnostics_every: int, final_step: int, required_once: Iterable[str] = ()):
         self.ids = tuple(aircraft_ids)
+        self.required_once = tuple(required_once)
         self.diagnostics_every = diagnostics_every
         self.final_step = final_step
         self.counts: dict[str, int] = {}
@@ -85,7 +87,7 @@ class RecorderLedger:
         if announced is None:
             return False
         c = self.counts.get
-        return all(c(f"/{a}/state", 0) >= k + 1 and c(f"/{a}/cmd", 0) >= min(k + 1, self.final_step)
+        return all(c(topic, 0) >= 1 for topic in self.required_once) and all(c(f"/{a}/state", 0) >= k + 1 and c(f"/{a}/cmd", 0) >= min(k + 1, self.final_step)
                    and c(f"/{a}/broadcast", 0) >= announced[a] and c(f"/{a}/diagnostics", 0) >= self.diagnostics_due(k)
                    for a in self.ids)
 

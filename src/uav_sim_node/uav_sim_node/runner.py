@@ -12,6 +12,11 @@ within a step), and it gives a hook the truth at t_k before anyone acts on it: t
 comparison and the property tests read the plants there; the recording hook writes the messages.
 `run_inprocess` is this loop with the recording hook: the distributed runner's layout, log times
 in simulated time.
+
+With planned routes the runner plans as the planner node does (the same deterministic
+`Scenario.plan`) and hands each aircraft its /uavK/reference after a round trip through CDR
+bytes, the message an aircraft process receives: both runners fly routes rebuilt from the same
+bytes, so lockstep equals in-process to the bit here too.
 """
 from __future__ import annotations
 
@@ -39,7 +44,9 @@ class StepHook(Protocol):
 class InProcessSwarm:
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
-        self.stacks = [OnboardStack(build_agent(scenario, a), scenario.final_step) for a in scenario.ids]
+        self.references = planned_references(scenario)
+        routes = {a: wire.route_poses(wire.deserialize_message(data, wire.Path))[1] for a, data in self.references.items()}
+        self.stacks = [OnboardStack(build_agent(scenario, a, routes.get(a)), scenario.final_step) for a in scenario.ids]
         self.by_id = {s.id: s for s in self.stacks}
         self.out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
 
@@ -83,6 +90,13 @@ class InProcessSwarm:
         return time.perf_counter() - wall_start
 
 
+def planned_references(scenario: Scenario) -> dict[str, bytes]:
+    """Each aircraft's /uavK/reference, serialised (none without planned routes)."""
+    if not scenario.flies_routes:
+        return {}
+    return {a: wire.serialize_message(msg) for a, msg in wire.reference_messages(scenario.plan).items()}
+
+
 class RecordingHook:
     """The hook that writes every step's messages into a run's MCAP."""
 
@@ -99,7 +113,7 @@ class RecordingHook:
 
 def run_topics(scenario: Scenario) -> dict[str, str]:
     """Acks are the clock's business only: the ticks carry what they say."""
-    return {t.name: t.type for t in swarm_topics(scenario.ids) if not t.name.endswith("/ack")}
+    return {t.name: t.type for t in swarm_topics(scenario.ids, scenario.flies_routes) if not t.name.endswith("/ack")}
 
 
 def run_facts(scenario: Scenario, mode: str, **extra) -> dict[str, str]:
@@ -115,7 +129,12 @@ def run_inprocess(scenario: Scenario, run_dir: Path, progress: Optional[Callable
     writer = RunWriter(run_dir, scenario.source, run_facts(scenario, "inprocess"), run_topics(scenario))
     try:
         writer.write("/swarm/markers", 0, wire.serialize_message(wire.formation_markers(scenario)))
-        wall = InProcessSwarm(scenario).run((RecordingHook(writer), *hooks), progress)
+        swarm = InProcessSwarm(scenario)
+        if scenario.flies_routes:  # latched at the start, as the planner node publishes them
+            writer.write("/planner/markers", 0, wire.serialize_message(wire.plan_markers(scenario.plan)))
+            for aircraft_id, data in swarm.references.items():
+                writer.write(f"/{aircraft_id}/reference", 0, data)
+        wall = swarm.run((RecordingHook(writer), *hooks), progress)
         writer.add_facts("uavswarm.result", {"wall_time_s": repr(wall), "real_time_factor": repr(scenario.duration_s / wall)})
     finally:
         writer.close()

@@ -3,7 +3,7 @@
 A file is a `ScenarioFile`, composed of the sections each package types for itself:
 `formation:` and `guidance:` (formation_guidance), `communication:` (event_comm),
 `collision_avoidance:` and `obstacles:` (collision_avoidance), `models:`, `aircraft:`,
-`generate:` and `disturbance:` (this package's `config`). This module only composes them,
+`generate:` and `disturbance:` (this package's `config`), `planner:` (planner). This module only composes them,
 resolves the roster and cross-checks what no single section can see. An invalid file raises a
 `ScenarioError` naming the key, the bad value and what was expected; nothing downstream ever
 sees a half-valid scenario. `resolve(text, aircraft=N, duration_s=S, ...)` returns the frozen
@@ -17,12 +17,20 @@ with `--aircraft N` larger than the list, `uav{k}` for the missing k are generat
 k−1: for an orbit, phase 2π(k−1)/N. An aircraft without an explicit `initial:` starts
 `generate.phase_lag_deg` behind its slot, `generate.radial_offset_m` outside the orbit and
 `generate.altitude_offset_m` above it, flying tangentially at the formation airspeed; on a
-formation change it starts on its first slot at the formation's velocity.
+formation change it starts on its first slot at the formation's velocity; on planned routes at
+its planner start pose, at its altitude and airspeed.
+
+Planned routes (paper 002): `formation: {type: planned_routes}`, `guidance: {type:
+path_following}` and a `planner:` section go together. The file is checked without planning
+(fast, in every process); `Scenario.plan` plans on demand (the planner node, the in-process
+runner, the analysis, `uavswarm describe`), never the aircraft, which fly the route the planner
+node sends them.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Optional, Union
 
@@ -33,13 +41,16 @@ from collision_avoidance import METHODS, AvoidanceConfig, ObstacleConfig
 from event_comm import POLICIES, Communication, CommunicationConfig
 from formation_guidance import unreached_from_pinned
 from formation_guidance.graph import theorem3_check
-from formation_guidance.config import (OBSERVER_TYPES, Formation, FormationChangeConfig, Guidance, OrbitConfig, SlidingModeConfig,
-                                       observer_type)
+from formation_guidance.config import (OBSERVER_TYPES, Formation, FormationChangeConfig, Guidance, OrbitConfig, PathFollowingConfig,
+                                       PlannedRoutesConfig, SlidingModeConfig, observer_type)
+from formation_guidance.path_following import FollowingEnvelope
 from formation_guidance.references import Reference
+from planner import NoRouteError, Plan, plan_scenario
+from planner.config import PlannerConfig
 
 from .config import AircraftConfig, Config, DisturbanceConfig, GenerateConfig, InitialStateConfig, Model, NoDisturbanceConfig
 from .config_errors import ScenarioError, error_at, error_of, split_key
-from .frames import velocity_from_course
+from .frames import velocity_from_course, yaw_to_course
 
 
 class ScenarioFile(Config):
@@ -60,6 +71,8 @@ class ScenarioFile(Config):
     disturbance: DisturbanceConfig = NoDisturbanceConfig(type="none")
     obstacles: list[ObstacleConfig] = Field([], description="spheres every aircraft keeps clear of")
     collision_avoidance: Optional[AvoidanceConfig] = None
+    planner: Optional[PlannerConfig] = Field(None, description="paper 002's route planner: with formation planned_routes and "
+                                                               "guidance path_following")
 
 
 def json_schema() -> dict:
@@ -115,6 +128,22 @@ class Scenario:
     disturbance: DisturbanceConfig
     obstacles: tuple[ObstacleConfig, ...]
     avoidance: Optional[AvoidanceConfig]  # None: the file has no collision_avoidance section
+    planner: Optional[PlannerConfig] = None  # None: the file has no planner section
+
+    @property
+    def flies_routes(self) -> bool:
+        """The aircraft fly the planner's routes (formation planned_routes)."""
+        return isinstance(self.formation, PlannedRoutesConfig)
+
+    @cached_property
+    def plan(self) -> Plan:
+        """The planner's plan for the roster; a ScenarioError when some aircraft has no route."""
+        if self.planner is None:
+            raise ScenarioError("planner", None, "a planner section (the scenario plans no routes)")
+        try:
+            return plan_scenario(self.planner.problem(self.ids))
+        except NoRouteError as err:
+            raise ScenarioError("planner", "(no route)", f"a problem with a route for every aircraft: {err}") from None
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -140,8 +169,11 @@ class Scenario:
         raise ScenarioError("aircraft id", aircraft_id, f"one of the roster {', '.join(self.ids)}")
 
     def desired_trajectory(self, aircraft_id: str) -> Reference:
-        """p_d of the aircraft: its orbit slot, or its slot of the formation change."""
+        """p_d of the aircraft: its orbit slot, its slot of the formation change, or its planned
+        route timed at its airspeed (`planner.TimedRoute.sample`; this plans)."""
         spec = self.spec(aircraft_id)
+        if self.flies_routes:
+            return self.plan.aircraft[spec.index - 1].timed
         return self.formation.desired_trajectory(aircraft_id, spec.index, len(self.aircraft))
 
     def out_neighbours(self, aircraft_id: str) -> tuple[str, ...]:
@@ -184,16 +216,19 @@ def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[floa
     duration = file.duration_s if duration_s is None else float(duration_s)
     if abs(duration / file.step_s - round(duration / file.step_s)) > 1e-6:
         raise ScenarioError("duration_s", duration, f"a whole number of steps of step_s = {file.step_s}")
+    _check_route_sections(file, raw)
     roster = _roster(file, aircraft)
     ids = tuple(a.id for a in roster)
     communication = _section(raw, "communication", lambda: Communication.resolve(file.communication, ids, trigger))
     guidance = _guidance(file.guidance, observer)
+    if file.planner is not None:
+        _check_planned_routes(file, roster, communication, _safety_distance(file, raw))
     avoidance = _avoidance(file, raw, guidance, avoidance)
     if isinstance(guidance, SlidingModeConfig):
         _check_sliding_mode(roster, communication)
         _check_observer_grid(roster, guidance)
     return Scenario(file.name, text, duration, file.step_s, _safety_distance(file, raw), file.formation, roster, guidance,
-                    communication, file.disturbance, tuple(file.obstacles), avoidance)
+                    communication, file.disturbance, tuple(file.obstacles), avoidance, file.planner)
 
 
 def load(path: Union[str, Path], aircraft: Optional[int] = None, duration_s: Optional[float] = None, trigger: Optional[str] = None,
@@ -303,6 +338,8 @@ def _spec(file: ScenarioFile, index: int, count: int, entry: Optional[AircraftCo
         initial = InitialState.of(entry.initial)
     elif isinstance(formation, OrbitConfig):
         initial = _slot_initial(formation, phase, file.generate)
+    elif isinstance(formation, PlannedRoutesConfig):
+        initial = _route_initial(file, aircraft_id, count)
     else:
         initial = _formation_initial(formation, aircraft_id)
     return AircraftSpec(aircraft_id, index, model_name, model, mass, initial, phase)
@@ -326,7 +363,84 @@ def _formation_initial(formation: FormationChangeConfig, aircraft_id: str) -> In
     return InitialState(position, math.sqrt(vx * vx + vy * vy + vz * vz), math.atan2(vx, vy), math.atan2(vz, math.hypot(vx, vy)))
 
 
+def _route_initial(file: ScenarioFile, aircraft_id: str, count: int) -> InitialState:
+    """At the planner's start pose, at the aircraft's altitude, flying its route's airspeed level."""
+    task = file.planner.task(aircraft_id)
+    if task is None:
+        raise ScenarioError(f"planner.aircraft.{aircraft_id}", None, f"a task for every aircraft of the roster ({count}): "
+                                                                    "formation planned_routes flies the planner's routes")
+    x, y = task.start.position_m
+    return InitialState((x, y, task.altitude_m), task.airspeed_mps, yaw_to_course(math.radians(task.start.yaw_deg)), 0.0)
+
+
 # ----------------------------------------------------------------------------- cross-checks
+
+ROUTE_KEYS = ("formation.type", "guidance.type", "planner")
+
+
+def _check_route_sections(file: ScenarioFile, raw: dict) -> None:
+    """Planned routes come as one: the formation, the guidance and the planner section."""
+    present = (isinstance(file.formation, PlannedRoutesConfig), isinstance(file.guidance, PathFollowingConfig), file.planner is not None)
+    if any(present) and not all(present):
+        key = ROUTE_KEYS[present.index(False)]
+        value = None if key == "planner" else raw[key.split(".")[0]].get("type")
+        wanted = {"formation.type": "planned_routes", "guidance.type": "path_following", "planner": "a planner section"}[key]
+        raise ScenarioError(key, value, f"{wanted}: formation planned_routes, guidance path_following and a planner section go together")
+
+
+def _check_planned_routes(file: ScenarioFile, roster, communication: Communication, safety_distance_m: float) -> None:
+    """The planner's tasks are the roster's, the models fly them, and the routes keep the margins
+    the path follower's cross-track bound asks (`FollowingEnvelope`: the bound holds with both
+    loops at least critically damped and within the plant's turn-rate limit)."""
+    if file.collision_avoidance is not None:
+        raise ScenarioError("collision_avoidance", "(a section)", "no section with planned routes: the planner keeps them clear "
+                                                                  "(the reference correction feeds the sliding-mode guidance)")
+    if file.planner.deconfliction.delays:
+        raise ScenarioError("planner.deconfliction.delays", True, "false with planned routes: the aircraft are airborne from t = 0 "
+                                                                  "and cannot depart late (an intermediate point resolves conflicts)")
+    if communication.estimator == "reference_offset":
+        raise ScenarioError("communication.estimate", communication.estimator, "zero_order_hold or constant_velocity: a receiver "
+                                                                             "does not hold its neighbours' routes")
+    planner, guidance = file.planner, file.guidance
+    ids = {spec.id for spec in roster}
+    for aircraft_id in planner.aircraft:
+        if aircraft_id not in ids:
+            raise ScenarioError(f"planner.aircraft.{aircraft_id}", aircraft_id, f"one of the roster {', '.join(sorted(ids))}")
+    if not planner.separation_m > safety_distance_m:
+        raise ScenarioError("planner.separation_m", planner.separation_m,
+                            f"a distance > safety_distance_m = {safety_distance_m:g} m (the routes must keep more than a collision)")
+    for spec in roster:
+        _check_flyable(file, spec, planner.aircraft[spec.id], guidance)
+
+
+def _check_flyable(file: ScenarioFile, spec, task, guidance: PathFollowingConfig) -> None:
+    key = f"planner.aircraft.{spec.id}"
+    model = spec.model
+    if model.kind != "kinematic":
+        raise ScenarioError(f"{spec.id}.model", spec.model_name, "a kinematic model (path_following's bound is derived for its "
+                                                                 "first-order course hold)")
+    if not model.min_airspeed_mps <= task.airspeed_mps <= model.max_airspeed_mps:
+        raise ScenarioError(f"{key}.airspeed_mps", task.airspeed_mps, f"a speed {spec.model_name} flies, in [{model.min_airspeed_mps:g}, "
+                                                                      f"{model.max_airspeed_mps:g}] m/s")
+    envelope = FollowingEnvelope(task.airspeed_mps, file.step_s, task.turn_radius_m, model.tau_course_s, guidance.gains)
+    if guidance.line_gain_per_m > envelope.max_line_gain_per_m:
+        raise ScenarioError("guidance.line_gain_per_m", guidance.line_gain_per_m,
+                            f"at most π/(8 χ_∞ V τ) = {envelope.max_line_gain_per_m:.4g} /m for {spec.id} (ζ ≥ 1 of the line loop)")
+    if guidance.orbit_gain > envelope.max_orbit_gain:
+        raise ScenarioError("guidance.orbit_gain", guidance.orbit_gain,
+                            f"at most R/(4 V τ) = {envelope.max_orbit_gain:.4g} for {spec.id} (ζ ≥ 1 of the orbit loop at R = "
+                            f"{task.turn_radius_m:.1f} m)")
+    limit = math.radians(model.max_turn_rate_degps)
+    if envelope.peak_turn_rate_radps > limit:
+        raise ScenarioError(f"{key}.max_bank_deg", task.max_bank_deg,
+                            f"a bank whose turns {spec.model_name} can follow: V/R + 2 V dt/(R τ) = "
+                            f"{math.degrees(envelope.peak_turn_rate_radps):.2f} deg/s exceeds max_turn_rate_degps = {model.max_turn_rate_degps:g}")
+    bound = envelope.cross_track_bound_m
+    if file.planner.following_margin_m < bound:
+        raise ScenarioError("planner.following_margin_m", file.planner.following_margin_m,
+                            f"at least {spec.id}'s cross-track bound {bound:.3f} m (V dt/(2 k_orbit) + (V dt)²/R + 4ζτV²dt/(e R)), "
+                            "so that the flight keeps safety_radius_m and zone_margin_m")
+
 
 def _check_sliding_mode(roster, communication: Communication) -> None:
     """Eq. 40 inverts the point mass's B_i; eq. 32-34 need a spanning tree from the pinned aircraft."""

@@ -1,7 +1,9 @@
 """Every topic of a run, in one table: name, type, publisher, subscribers, meaning.
 
-The README's topic table is this table (`uavswarm topics` prints it). All topics use one QoS
-profile, `SWARM_QOS` in `ros/runtime.py`: RELIABLE, VOLATILE, KEEP_LAST(500). A writer sends at
+The README's topic table is this table (`uavswarm topics` prints it). All topics but the
+planner's use one QoS profile, `SWARM_QOS` in `nodes/runtime.py`: RELIABLE, VOLATILE,
+KEEP_LAST(500); the planner's, published once, are latched (`LATCHED_QOS`: RELIABLE,
+TRANSIENT_LOCAL, KEEP_LAST(1)), so that a late joiner still gets them. A writer sends at
 most one message per topic per step and lockstep lets the slowest reader (the recorder) lag by at
 most 11 steps, so lockstep never drops; in real time the depth is 10 s of 50 Hz messages of slack
 for a reader that falls behind. Per-aircraft topics avoid keyless topics shared by many writers.
@@ -42,7 +44,22 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
     )
 
 
-def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
+def planner_topics(aircraft_ids) -> tuple[Topic, ...]:
+    """Topics of a run with planned routes (formation planned_routes): the planner node's."""
+    return (
+        Topic("/planner/markers", "visualization_msgs/msg/MarkerArray", "planner", "recorder",
+              "latched, once: obstacles with their safety radius, air-defence and EW zones, the no-fly and impaired-control "
+              "zone clusters, for Foxglove"),
+        *(Topic(f"/{a}/reference", "nav_msgs/msg/Path", "planner", "aircraft, recorder",
+                "latched, once: the planned route in frame 'world' (ENU), header stamp 0; pose k = position and yaw (level "
+                "orientation) at the route's joints and along its arcs, stamped with the time the plan has the aircraft there; "
+                "between two poses the route is the line or the arc tangent to the first (circular interpolation)")
+          for a in aircraft_ids),
+    )
+
+
+def swarm_topics(aircraft_ids, planned: bool = False) -> tuple[Topic, ...]:
+    """Every topic of a run; `planned`: with the planner's (`planner_topics`)."""
     return (
         Topic("/clock", "rosgraph_msgs/msg/Clock", "lockstep clock", "use_sim_time nodes",
               "simulated time t_k of step k (lockstep mode only; the recorder writes it from the ticks)"),
@@ -56,6 +73,7 @@ def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
               "sent once all announced readiness on their ack topic"),
         Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "the recording (not published)",
               "every aircraft's desired trajectory, its start slot and the obstacles, for Foxglove, written once at the start of the run"),
+        *(planner_topics(aircraft_ids) if planned else ()),
         *(t for a in aircraft_ids for t in aircraft_topics(a)),
     )
 
@@ -65,6 +83,6 @@ READY_STEP = 2**64 - 1
 
 def markdown_table(aircraft_ids=("uavK",)) -> str:
     rows = ["| topic | type | from → to | meaning |", "| --- | --- | --- | --- |"]
-    for t in swarm_topics(aircraft_ids):
+    for t in swarm_topics(aircraft_ids, planned=True):
         rows.append(f"| `{t.name}` | {t.type} | {t.publisher} → {t.subscribers} | {t.meaning} |")
     return "\n".join(rows)

@@ -12,14 +12,15 @@ import math
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, Vector3Stamped
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import Point, PoseStamped, Vector3Stamped
+from nav_msgs.msg import Odometry, Path
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header, UInt64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
 from event_comm import BroadcastReport, Correction
+from planner import Cylinder
 
 from .frames import quaternion_from_euler, rotation_from_quaternion
 from .plants import Kinematics
@@ -147,7 +148,7 @@ def start_message(start_epoch_s: float) -> Header:
 
 def warm_up() -> None:
     """Load every message type's support code before the run, so no step pays for it."""
-    for msg in (Odometry(), Vector3Stamped(), DiagnosticArray(), UInt64MultiArray(), Clock(), Header()):
+    for msg in (Odometry(), Vector3Stamped(), DiagnosticArray(), UInt64MultiArray(), Clock(), Header(), Path()):
         deserialize_message(serialize_message(msg), type(msg))
 
 
@@ -163,10 +164,12 @@ MARKER_SAMPLES = 200
 
 def formation_markers(scenario) -> MarkerArray:
     """Each aircraft's desired trajectory over the run as a LINE_STRIP, its start slot as a
-    SPHERE of the safety distance, and every obstacle as a SPHERE of its radius, in the world frame."""
+    SPHERE of the safety distance, and every obstacle as a SPHERE of its radius, in the world
+    frame. Planned routes are not drawn here: they travel as /uavK/reference, their world as
+    /planner/markers (`plan_markers`)."""
     markers = []
     times = np.linspace(0.0, scenario.duration_s, MARKER_SAMPLES + 1)
-    for spec in scenario.aircraft:
+    for spec in () if scenario.flies_routes else scenario.aircraft:
         reference = scenario.desired_trajectory(spec.id)
         path = _marker("desired", spec.index, Marker.LINE_STRIP, 2.0, (0.0, 1.0, 0.0, 1.0))
         path.points = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in (reference.sample(t).position_m for t in times)]
@@ -188,3 +191,85 @@ def _marker(namespace: str, marker_id: int, kind: int, scale_m: float, rgba) -> 
     marker.scale.x = marker.scale.y = marker.scale.z = scale_m
     marker.color.r, marker.color.g, marker.color.b, marker.color.a = rgba
     return marker
+
+
+# ----------------------------------------------------------------------------- planned routes
+
+def route_message(times_s, poses) -> Path:
+    """A planned route as nav_msgs/Path in the world frame, header stamp 0 (planned before the
+    run): pose k at `poses[k]` (x, y, z, yaw; ENU), orientation the yaw (level), stamped with
+    the time `times_s[k]` the plan has the aircraft there. The poses are circular interpolation
+    (`planner.route.joint_poses`): between two poses the route is a line or the arc tangent to
+    the first (`formation_guidance.path_following.segments_through_poses` rebuilds it)."""
+    msg = Path()
+    msg.header.frame_id = WORLD_FRAME
+    for t_s, (x, y, z, yaw) in zip(times_s, poses):
+        pose = PoseStamped()
+        set_stamp(pose.header.stamp, float(t_s))
+        pose.header.frame_id = WORLD_FRAME
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = float(x), float(y), float(z)
+        qx, qy, qz, qw = quaternion_from_euler(0.0, 0.0, float(yaw))
+        q = pose.pose.orientation
+        q.x, q.y, q.z, q.w = qx, qy, qz, qw
+        msg.poses.append(pose)
+    return msg
+
+
+def route_poses(msg: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(times (n,), poses (n, 4) x, y, z, yaw) of a route message (`route_message`)."""
+    times = np.array([seconds_of(p.header.stamp) for p in msg.poses])
+    poses = np.array([[p.pose.position.x, p.pose.position.y, p.pose.position.z, _yaw_of(p.pose.orientation)] for p in msg.poses])
+    return times, poses.reshape(-1, 4)
+
+
+def _yaw_of(q) -> float:
+    """ENU yaw of a quaternion (ZYX): atan2(2(wz + xy), 1 − 2(y² + z²))."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+ZONE_HEIGHT_M = 300.0
+"""Height of the cylinders that show obstacles and threat zones (unbounded prisms in the planner)."""
+CLUSTER_COLOURS = {"no-fly": (0.84, 0.15, 0.16, 0.25), "impaired": (1.0, 0.5, 0.05, 0.25)}
+
+
+def plan_markers(plan) -> MarkerArray:
+    """The plan's world for Foxglove, in the world frame: obstacles (grey cylinders, polygons as
+    closed outlines) with their safety radius (dotted: a thin ring), air-defence zones (red
+    cylinders), EW zones (orange, opacity growing with p), and the zone cells of the no-fly and
+    impaired-control clusters (one CUBE_LIST each); every aircraft's ranked routes are in the
+    /uavK/reference of the one it flies and in `uavswarm plan`'s map."""
+    problem = plan.problem
+    markers = []
+    safety_m = problem.settings.safety_radius_m
+    for i, obstacle in enumerate(problem.obstacles):
+        if isinstance(obstacle, Cylinder):
+            markers.append(_cylinder("obstacles", i, obstacle.centre_m, obstacle.radius_m, (0.3, 0.3, 0.3, 0.9)))
+            markers.append(_cylinder("safety_radius", i, obstacle.centre_m, obstacle.radius_m + safety_m, (0.3, 0.3, 0.3, 0.15)))
+        else:
+            outline = _marker("obstacles", i, Marker.LINE_STRIP, 3.0, (0.3, 0.3, 0.3, 0.9))
+            corners = list(obstacle.vertices_m) + [obstacle.vertices_m[0]]
+            outline.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in corners]
+            markers.append(outline)
+    for i, zone in enumerate(problem.air_defence):
+        markers.append(_cylinder("air_defence", i, zone.centre_m, zone.radius_m, (0.84, 0.15, 0.16, 0.35)))
+    for i, zone in enumerate(problem.ew_zones):
+        markers.append(_cylinder("ew_zones", i, zone.centre_m, zone.radius_m, (1.0, 0.5, 0.05, 0.1 + 0.5 * zone.suppression_probability)))
+    cell_m = problem.area.cell_m
+    for k, cluster_class in enumerate(CLUSTER_COLOURS):
+        cells = _marker("clusters", k, Marker.CUBE_LIST, cell_m, CLUSTER_COLOURS[cluster_class])
+        cells.scale.z = 1.0
+        cells.points = [Point(x=float(x), y=float(y), z=0.0) for x, y in plan.grid.centres_m[plan.clusters.cells_of_class(cluster_class)]]
+        markers.append(cells)
+    return MarkerArray(markers=markers)
+
+
+def _cylinder(namespace: str, marker_id: int, centre_m, radius_m: float, rgba) -> Marker:
+    marker = _marker(namespace, marker_id, Marker.CYLINDER, 2.0 * radius_m, rgba)
+    marker.scale.z = ZONE_HEIGHT_M
+    marker.pose.position = Point(x=float(centre_m[0]), y=float(centre_m[1]), z=ZONE_HEIGHT_M / 2.0)
+    return marker
+
+
+def reference_messages(plan) -> dict[str, Path]:
+    """Every aircraft's flown route of `plan` as its /uavK/reference message."""
+    return {aircraft.task.aircraft_id: route_message(*aircraft.route_poses()) for aircraft in plan.aircraft}

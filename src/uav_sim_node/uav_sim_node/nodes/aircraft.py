@@ -20,6 +20,11 @@ Real time: steps at wall-clock times 1/step_s apart from a common start; broadca
 they arrive; deadline misses (a step starting more than one period late) and timer lateness are
 reported in diagnostics. Exit status: 0 after the last step, 1 on a timeout, 2 on invalid input,
 130 when interrupted.
+
+Planned routes (paper 002): the aircraft flies the route the planner node publishes on its
+`<swarm>/uavK/reference` (latched). It builds its step only once the route has arrived, and only
+then looks for its peers and announces readiness: the clock (or the real-time start) waits for
+every aircraft's readiness, so no step is taken before every aircraft holds its route.
 """
 from __future__ import annotations
 
@@ -34,12 +39,16 @@ from ..lockstep import LockstepInbox, parse_tick
 from ..onboard import OnboardStack
 from ..scenario import Scenario, ScenarioError, add_arguments
 from ..topics import READY_STEP
-from .runtime import (EXIT_INVALID, SWARM_QOS, NodeSession, flush, matched, node_main, parameter_argument, swarm_namespace,
-                      topic_in)
+from .runtime import (EXIT_INVALID, LATCHED_QOS, SWARM_QOS, NodeSession, flush, matched, node_main, parameter_argument,
+                      swarm_namespace, topic_in)
 
 REALTIME_LINGER_S = 0.5
 TOPIC_TYPES = {"state": wire.Odometry, "cmd": wire.Vector3Stamped, "diagnostics": wire.DiagnosticArray,
                "broadcast": wire.Odometry, "ack": wire.UInt64MultiArray}
+
+
+class InvalidRoute(ValueError):
+    """The message on /uavK/reference does not describe lines and arcs to fly."""
 
 
 class AircraftProcess:
@@ -47,8 +56,8 @@ class AircraftProcess:
         self.session, self.scenario, self.id, self.mode = session, scenario, aircraft_id, mode
         node = session.node
         self.swarm = swarm_namespace(node.get_namespace(), aircraft_id)
-        self.stack = OnboardStack(build_agent(scenario, aircraft_id), scenario.final_step)
-        self.inbox = LockstepInbox(self.stack.agent.neighbours.in_neighbours)
+        self.stack = None if scenario.flies_routes else OnboardStack(build_agent(scenario, aircraft_id), scenario.final_step)
+        self.inbox = LockstepInbox(s for s, _ in scenario.communication.in_edges[aircraft_id])
         self.publishers = {leaf: node.create_publisher(msg_type, leaf, SWARM_QOS) for leaf, msg_type in TOPIC_TYPES.items()}
         self.subscriptions = [node.create_subscription(wire.Odometry, topic_in(self.swarm, f"{sender}/broadcast"),
                                                        lambda msg, s=sender: self.on_broadcast(s, msg), SWARM_QOS)
@@ -58,6 +67,10 @@ class AircraftProcess:
                                                                self.on_tick, SWARM_QOS))
         else:
             self.subscriptions.append(node.create_subscription(wire.Header, topic_in(self.swarm, "swarm/start"), self.on_start, SWARM_QOS))
+        self.route = None
+        if scenario.flies_routes:
+            self.subscriptions.append(node.create_subscription(wire.Path, topic_in(self.swarm, f"{aircraft_id}/reference"),
+                                                               self.on_route, LATCHED_QOS))
         self.start_epoch_ns: int | None = None
         self.pending_tick: tuple[int, dict] | None = None
         self.started = False
@@ -66,6 +79,21 @@ class AircraftProcess:
         self.deadline_misses = 0
         self.wall_start = 0.0
         self.cpu_start = time.process_time()
+
+    # -- the planned route --------------------------------------------------------------------
+    def on_route(self, msg) -> None:
+        if self.route is None:
+            self.route = wire.route_poses(msg)[1]
+
+    def receive_route(self, timeout_s: float) -> None:
+        """Wait for the planner's route, then build the step that flies it."""
+        if not self.session.spin_until(lambda: self.route is not None, timeout_s):
+            raise TimeoutError(f"{self.id}: no route on {topic_in(self.swarm, f'{self.id}/reference')} within {timeout_s} s")
+        try:
+            self.stack = OnboardStack(build_agent(self.scenario, self.id, self.route), self.scenario.final_step)
+        except ValueError as err:
+            raise InvalidRoute(f"{self.id}: the route received is not one to fly: {err}") from None
+        self.session.logger.info(f"route received: {len(self.route)} poses")
 
     # -- discovery ----------------------------------------------------------------------------
     def required_matches(self) -> tuple[dict, dict]:
@@ -168,6 +196,8 @@ class AircraftProcess:
     # -- run ----------------------------------------------------------------------------------
     def run(self, discovery_timeout_s: float) -> None:
         wire.warm_up()
+        if self.stack is None:
+            self.receive_route(discovery_timeout_s)
         self.wait_for_peers(discovery_timeout_s)
         announcer = self.session.node.create_timer(0.2, self.announce_ready)
         self.announce_ready()
@@ -202,7 +232,11 @@ def run(session: NodeSession, args, scenario: Scenario) -> int:
     except (ScenarioError, ValueError) as err:
         session.logger.error(f"invalid input: {err}")
         return EXIT_INVALID
-    process.run(timeout_s)
+    try:
+        process.run(timeout_s)
+    except InvalidRoute as err:
+        session.logger.error(f"invalid input: {err}")
+        return EXIT_INVALID
     return 0
 
 

@@ -33,8 +33,9 @@ from ..onboard import DIAGNOSTICS_PERIOD_S
 from ..recording import RecordingError, RunWriter
 from ..runner import run_facts, run_topics
 from ..scenario import add_arguments
-from ..topics import READY_STEP
-from .runtime import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, SWARM_QOS, Interrupted, NodeSession, flush, matched, node_main
+from ..topics import READY_STEP, planner_topics
+from .runtime import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, LATCHED_QOS, SWARM_QOS, Interrupted, NodeSession, flush, matched,
+                      node_main)
 
 REALTIME_SETTLE_S = 2.0
 START_DELAY_S = 0.5
@@ -95,7 +96,9 @@ class Recorder:
         self.sim_s = 0.0  # the latest simulated time recorded
         self.cpu_start = time.process_time()
         diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / scenario.step_s))
-        self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.final_step)
+        self.latched = {t.name for t in planner_topics(scenario.ids)} if scenario.flies_routes else set()
+        """The planner's topics: published once before the run, heard with transient-local QoS, logged at its start."""
+        self.ledger = RecorderLedger(scenario.ids, diagnostics_every, scenario.final_step, self.latched)
         self.next_ack = 0
         self.wall_first: float | None = None
         self.wall_last = 0.0
@@ -106,7 +109,8 @@ class Recorder:
             if topic in WRITTEN_HERE or (mode == "realtime" and topic == "/lockstep/tick"):
                 continue
             self.subscriptions.append(node.create_subscription(
-                wire.message_class(type_name), self.names[topic], lambda data, t=topic: self.on_message(t, data), SWARM_QOS, raw=True))
+                wire.message_class(type_name), self.names[topic], lambda data, t=topic: self.on_message(t, data),
+                LATCHED_QOS if topic in self.latched else SWARM_QOS, raw=True))
         self.ack_publisher = node.create_publisher(wire.UInt64MultiArray, "recorder/ack", SWARM_QOS) if mode == "lockstep" else None
         self.start_publisher = node.create_publisher(wire.Header, self.names["/swarm/start"], SWARM_QOS) if mode == "realtime" else None
         self.ready: set[str] = set()
@@ -134,7 +138,7 @@ class Recorder:
         if topic == "/lockstep/tick":
             self.on_tick(data)
         else:
-            self.write(topic, cdr_stamp_ns(data), data)
+            self.write(topic, 0 if topic in self.latched else cdr_stamp_ns(data), data)
             self.ledger.on_message(topic)
         self.acknowledge()
 
