@@ -20,6 +20,7 @@ REPO = Path(__file__).resolve().parents[1]
 SWARM_SH = REPO / "ros_ws" / "launch" / "swarm.sh"
 DEFAULT_SCENARIO = REPO / "ros_ws" / "config" / "default.yaml"
 PAPER001_SCENARIO = REPO / "ros_ws" / "config" / "paper001_formation.yaml"
+PAPER002_SCENARIO = REPO / "ros_ws" / "config" / "paper002_threats.yaml"
 BIN = Path(sys.executable).parent
 
 
@@ -126,6 +127,10 @@ def numeric(type_name: str, data: bytes) -> np.ndarray:
         return np.array([wire.nanoseconds_of(msg.header.stamp), msg.vector.x, msg.vector.y, msg.vector.z])
     if type_name == "std_msgs/msg/UInt64MultiArray":
         return np.array(msg.data, dtype=float)
+    if type_name == "nav_msgs/msg/Path":  # a planned route: every pose's stamp, position and orientation
+        return np.array([[wire.nanoseconds_of(p.header.stamp), p.pose.position.x, p.pose.position.y, p.pose.position.z,
+                          p.pose.orientation.x, p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w]
+                         for p in msg.poses]).ravel()
     raise AssertionError(type_name)
 
 
