@@ -331,7 +331,8 @@ class FollowingEnvelope:
 
     Derivation (the linearised loops of the module docstring; both need ζ ≥ 1: `critically_damped`):
       - on an arc the held command lags the turning field by V dt/(2ρ) on average, which the
-        orbit field makes up at the offset e_lag = V dt/(2 k_orbit);
+        orbit field makes up at the offset e_lag = V dt/(2 k_orbit) (at most: the held command's
+        lead and the field also move within a step; measured 0.81 e_lag on a kinematic plant);
       - a half-plane is seen up to one step late, δ ≤ V dt past the joint. The worst joint is a
         reversal of turn (arc to arc the other way): δ past it the aircraft is off the new arc
         by δ²/(2ρ) + δ²/(2ρ) = δ²/ρ with a course error of 2δ/ρ; a loop with ζ ≥ 1 turns that
