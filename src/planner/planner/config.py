@@ -93,7 +93,7 @@ class PolygonConfig(Config):
     @classmethod
     def _has_area(cls, vertices):
         if Polygon.signed_area(np.asarray(vertices, dtype=float)) == 0.0:
-            raise ValueError(f"vertices_m = {[list(v) for v in vertices]}: expected a polygon of non-zero area")
+            raise ValueError("expected a polygon of non-zero area (not all vertices on one line)")
         return vertices
 
     def build(self) -> Polygon:
