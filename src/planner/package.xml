@@ -10,7 +10,6 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-networkx</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <test_depend>uav_sim_node</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <export>

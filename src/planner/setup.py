@@ -11,7 +11,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
-    install_requires=["numpy", "scipy", "networkx"],
+    install_requires=["numpy", "scipy", "networkx", "pydantic>=2"],
     extras_require={"map": ["matplotlib"], "test": ["pytest", "hypothesis", "ompl"]},
     python_requires=">=3.10",
     zip_safe=True,

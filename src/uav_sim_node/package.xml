@@ -12,6 +12,7 @@
   <exec_depend>formation_guidance</exec_depend>
   <exec_depend>event_comm</exec_depend>
   <exec_depend>collision_avoidance</exec_depend>
+  <exec_depend>planner</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>

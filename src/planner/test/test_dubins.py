@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner import WORDS, DubinsPath, dubins_length_m, dubins_path, dubins_words, turn_radius_m
-from uav_sim_node.frames import wrap_angle
+from angles import wrap_angle
 
 ob = pytest.importorskip("ompl.base")
 

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from owen_oracle import owen_paths
 
 from planner import Arc, dubins_airplane_path, dubins_length_m
-from uav_sim_node.frames import wrap_angle
+from angles import wrap_angle
 
 pytest.importorskip("ompl.base")
 

@@ -7,7 +7,7 @@ import pytest
 
 from planner import (AircraftTask, AirDefenceZone, Cylinder, EWZone, FlightArea, NoRouteError, PlannerSettings,
                      PlanningProblem, draw_plan, plan_scenario, turn_radius_m)
-from uav_sim_node.frames import wrap_angle
+from angles import wrap_angle
 
 RADIUS_M = turn_radius_m(25.0, math.radians(30.0))  # ≈ 110 m
 SAFETY_M = 30.0

@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from planner import (AirDefenceZone, Cylinder, KeepOut, NoRouteError, Polygon, Replanner, ReplanSettings, dubins_path,
                      replan)
-from uav_sim_node.frames import wrap_angle
+from angles import wrap_angle
 
 RADIUS_M = 40.0
 SAFETY_M = 15.0
