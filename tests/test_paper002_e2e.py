@@ -10,10 +10,14 @@ itself.
 - The flight (tests/paper002_checks.py): within the derived cross-track bound of each route, no
   pair closer than the safety distance, obstacles cleared by more than r_s, no air-defence zone
   entered, both goals reached.
+- The start: an aircraft builds its step and announces readiness only once its route has arrived
+  (so the clock cannot tick before every aircraft has one); alone, without a planner, it waits
+  its discovery timeout and fails saying so.
 """
 from __future__ import annotations
 
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -70,3 +74,11 @@ def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run, scenario
 def test_the_aircraft_follow_their_routes_safely_to_their_goals(lockstep_run, scenario):
     check_flight(scenario, by_topic(lockstep_run))
     assert_goals_reached(scenario, guidance_statuses(lockstep_run))
+
+
+def test_an_aircraft_without_its_route_never_gets_ready(processes, dds_env):
+    proc = processes.start([sys.executable, "-m", "uav_sim_node.nodes.aircraft", "--scenario", PAPER002_SCENARIO, "--id", "uav1",
+                            "--discovery-timeout", "2"], env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 1, log
+    assert "no route on /uav1/reference within 2.0 s" in log and "started" not in log
