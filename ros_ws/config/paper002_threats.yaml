@@ -53,7 +53,7 @@ models:
     max_airspeed_mps: 35.0
     max_turn_rate_degps: 25.0   # the route's turns ask V/R = 13.0 deg/s, 13.7 with the follower's corrections
     max_climb_rate_mps: 3.0
-aircraft:               # initial states: the planner's start poses, at their altitude and airspeed
+aircraft:               # initial states: the planner's start poses, at their altitude and airspeed (no `initial:`)
   - {id: uav1, model: small_fixed_wing}
   - {id: uav2, model: small_fixed_wing}
 guidance:

@@ -50,7 +50,8 @@ def format_plan(plan: Plan) -> str:
              f"{counts['impaired']} impaired control, {counts['free']} free; route graph: {plan.graph.number_of_nodes()} cells, "
              f"{plan.components_n} strongly connected component(s)",
              f"routes keep   {settings.safety_radius_m:g} m from obstacles, {settings.zone_margin_m:g} m from air-defence zones, "
-              f"{settings.separation_m:g} m between aircraft at equal times; closest approach flown {plan.min_separation_m:.1f} m",
+             f"{settings.separation_m:g} m between aircraft at equal times; closest approach of the flown routes, timed at "
+             f"their airspeeds, {plan.min_separation_m:.1f} m",
              ""]
     lines += render(ROUTE_COLUMNS, _rows(plan))
     lines.append("")

@@ -64,6 +64,8 @@ INVALID = [
     ("a margin below the cross-track bound", set_key(["planner", "following_margin_m"], 0.5), "planner.following_margin_m"),
     ("departure delays", set_key(["planner", "deconfliction", "delays"], True), "planner.deconfliction.delays"),
     ("receivers holding the neighbours' routes", set_key(["communication", "estimate"], "reference_offset"), "communication.estimate"),
+    ("an initial state off the route", set_key(["aircraft", 0, "initial"], {"position_m": [100.0, 500.0, 150.0], "airspeed_mps": 25.0,
+                                                                          "course_deg": 90.0}), "aircraft[0].initial"),
     ("a separation no larger than a collision", set_key(["planner", "separation_m"], 20.0), "planner.separation_m"),
     ("a task for an aircraft not in the roster", set_key(["planner", "aircraft", "uav5"], TASKS["uav1"]), "planner.aircraft.uav5"),
     ("a start outside the area", set_key(["planner", "aircraft", "uav1", "start", "position_m"], [-10.0, 500.0]),

@@ -17,8 +17,8 @@ with `--aircraft N` larger than the list, `uav{k}` for the missing k are generat
 k−1: for an orbit, phase 2π(k−1)/N. An aircraft without an explicit `initial:` starts
 `generate.phase_lag_deg` behind its slot, `generate.radial_offset_m` outside the orbit and
 `generate.altitude_offset_m` above it, flying tangentially at the formation airspeed; on a
-formation change it starts on its first slot at the formation's velocity; on planned routes at
-its planner start pose, at its altitude and airspeed.
+formation change it starts on its first slot at the formation's velocity; on planned routes
+(where `initial:` is refused) at its planner start pose, at its altitude and airspeed.
 
 Planned routes (paper 002): `formation: {type: planned_routes}`, `guidance: {type:
 path_following}` and a `planner:` section go together. The file is checked without planning
@@ -401,6 +401,11 @@ def _check_planned_routes(file: ScenarioFile, roster, communication: Communicati
     if communication.estimator == "reference_offset":
         raise ScenarioError("communication.estimate", communication.estimator, "zero_order_hold or constant_velocity: a receiver "
                                                                              "does not hold its neighbours' routes")
+    for i, entry in enumerate(file.aircraft):
+        if entry.initial is not None:
+            raise ScenarioError(f"aircraft[{i}].initial", "(a state)", "no value with planned routes: the aircraft starts on its "
+                                                                       "route, at the planner's start pose (the follower's bound "
+                                                                       "holds from on the route)")
     planner, guidance = file.planner, file.guidance
     ids = {spec.id for spec in roster}
     for aircraft_id in planner.aircraft:
