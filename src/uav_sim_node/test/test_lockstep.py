@@ -139,6 +139,23 @@ def test_ledger_incomplete_while_any_message_of_step_k_is_missing(missing):
     assert ledger.complete(5)
 
 
+@pytest.mark.parametrize("late", ["/uav1/reference", "/planner/markers"])
+def test_ledger_holds_step_zero_until_every_latched_topic_has_arrived(late):
+    """The planner's routes and markers are published once, before the run: step 0 (and so every
+    step) waits for them even when everything the aircraft sent is there."""
+    latched = ("/uav1/reference", "/uav2/reference", "/planner/markers")
+    ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=12, required_once=latched)
+    for topic in latched:
+        if topic != late:
+            ledger.on_message(topic)
+    ledger.on_tick(0, {a: 0 for a in IDS})
+    feed_step(ledger, 0)
+    ledger.on_tick(1, {a: 1 for a in IDS})
+    assert not ledger.complete(0)
+    ledger.on_message(late)
+    assert ledger.complete(0)
+
+
 def test_ledger_broadcast_count_follows_the_end_tick_and_final_diagnostics():
     ledger = RecorderLedger(IDS, diagnostics_every=5, final_step=7)
     for k in range(8):

@@ -126,8 +126,8 @@ class Recorder:
 
     def on_message(self, topic: str, data: bytes) -> None:
         now = time.monotonic()
-        if self.wall_first is None:
-            self.wall_first, self.cpu_start = now, time.process_time()  # discovery is not recording
+        if self.wall_first is None and topic not in self.latched:
+            self.wall_first, self.cpu_start = now, time.process_time()  # discovery (the latched routes come with it) is not recording
         if not topic.endswith("/diagnostics"):
             self.wall_last = now  # real-time aircraft send their last diagnostics after a linger
         if self.mode == "realtime":
