@@ -135,6 +135,33 @@ def test_against_ompl_owen_state_space():
     assert min(compared.values()) >= 60, compared
 
 
+def test_coincident_poses_give_the_path_of_length_zero():
+    for goal in ((1.0, 2.0, 3.0, 0.5), (1.0, 2.0, 3.0, 0.5 + 2.0 * math.pi)):
+        path = dubins_airplane_path((1.0, 2.0, 3.0, 0.5), goal, 10.0, 0.3)
+        assert path.category == "low" and path.length_m == 0.0 and path.flight_path_rad == 0.0
+        poses = path.sample(1.0)
+        assert poses.shape == (2, 4) and np.allclose(poses[:, :3], [1.0, 2.0, 3.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("turn", [1, -1])
+def test_a_goal_on_the_turning_circle_above_the_start_is_one_climbing_arc(turn):
+    """The 2-D path is a single arc of angle α (its straight's p² comes out as ±1e-16, zero); a
+    climb within R α tan γ̄ is that arc flown at γ = atan(Δz/(R α)): a helix piece of length
+    √((R α)² + Δz²)."""
+    radius_m, gamma, angle = 12.0, 0.3, 2.1
+    start = (5.0, -3.0, 10.0, 0.4)
+    centre = (start[0] - turn * radius_m * math.sin(start[3]), start[1] + turn * radius_m * math.cos(start[3]))
+    heading = start[3] + turn * angle
+    climb_m = 0.5 * radius_m * angle * math.tan(gamma)
+    goal = (centre[0] + turn * radius_m * math.sin(heading), centre[1] - turn * radius_m * math.cos(heading),
+            start[2] + climb_m, heading)
+    path = dubins_airplane_path(start, goal, radius_m, gamma)
+    assert path.category == "low" and len(path.segments()) == 1
+    assert path.length_m == pytest.approx(math.hypot(radius_m * angle, climb_m), abs=1e-9)
+    assert path.flight_path_rad == pytest.approx(math.atan(climb_m / (radius_m * angle)), abs=1e-12)
+    check_geometry(path, start, goal, radius_m, gamma)
+
+
 def test_bad_input_is_refused_with_the_field_named():
     with pytest.raises(ValueError, match="max_flight_path_rad"):
         dubins_airplane_path((0, 0, 0, 0), (1, 1, 1, 0), 1.0, 0.0)
