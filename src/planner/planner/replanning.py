@@ -141,20 +141,43 @@ class Replanner:
                                f"footprint {k}, which requires more than {self.keep_out.required_m[k]:.1f} m: no route "
                                f"can leave or reach it")
 
+    def blocking_group(self, index: int) -> np.ndarray:
+        """The footprints no route can pass between, starting from footprint `index`: linked when
+        the gap between their bounding circles is less than both clearances plus a turn diameter
+        2R (room to turn into the gap and out of it). Indices, `index` first."""
+        centres = np.array([f.bounding_centre_m for f in self.keep_out.footprints])
+        reach = np.array([f.bounding_radius_m for f in self.keep_out.footprints]) + self.keep_out.required_m
+        group, frontier = [index], [index]
+        while frontier:
+            k = frontier.pop()
+            gaps = np.linalg.norm(centres - centres[k], axis=1) - reach - reach[k]
+            linked = [int(j) for j in np.flatnonzero(gaps < 2.0 * self.radius_m) if j not in group]
+            group += linked
+            frontier += linked
+        return np.array(group)
+
     def intermediate_points(self, leg: _Leg) -> list[Pose2]:
-        """Poses beside the footprint `leg` hits, on both sides of the leg, heading along it (Fig. 3)."""
-        footprint = self.keep_out.footprints[leg.blocking]
+        """Poses beside the footprint `leg` hits, on both sides of the leg, heading along it (Fig. 3);
+        and, when footprints too close together to pass between join it, poses beside that whole
+        group (else every pose beside the first can fall inside a neighbour: no route found where one
+        exists around the group)."""
+        group = self.blocking_group(leg.blocking)
         start, goal = leg.path.start_pose, leg.path.goal_pose
         chord = np.array([goal[0] - start[0], goal[1] - start[1]])
         heading = math.atan2(chord[1], chord[0]) if np.any(chord != 0.0) else start[2]
         normal = np.array([-math.sin(heading), math.cos(heading)])
-        allowance_m = self.keep_out.required_m[leg.blocking] + self.radius_m
+        centre = self.keep_out.footprints[leg.blocking].bounding_centre_m
         points = []
-        for offset, side in itertools.product(self.settings.waypoint_offsets, (1.0, -1.0)):
-            position = footprint.bounding_centre_m + side * normal * (footprint.bounding_radius_m + offset * allowance_m)
-            pose = (float(position[0]), float(position[1]), heading)
-            if np.all(self.keep_out.clear(self.keep_out.point_clearances_m(pose))):
-                points.append(pose)
+        for members in ((leg.blocking,), group) if len(group) > 1 else ((leg.blocking,),):
+            allowance_m = float(np.max(self.keep_out.required_m[list(members)])) + self.radius_m
+            for offset, side in itertools.product(self.settings.waypoint_offsets, (1.0, -1.0)):
+                # Beyond every member's bounding circle, measured along the normal from the blocking one.
+                extent_m = max(side * float(normal @ (self.keep_out.footprints[k].bounding_centre_m - centre))
+                               + self.keep_out.footprints[k].bounding_radius_m for k in members)
+                position = centre + side * normal * (extent_m + offset * allowance_m)
+                pose = (float(position[0]), float(position[1]), heading)
+                if np.all(self.keep_out.clear(self.keep_out.point_clearances_m(pose))):
+                    points.append(pose)
         return points
 
     def plan(self, start: Pose2, goal: Pose2, via: tuple[Pose2, ...] = ()) -> WaypointRoute:

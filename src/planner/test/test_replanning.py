@@ -5,6 +5,7 @@ import time
 
 import numpy as np
 import pytest
+from matplotlib.path import Path as MplPath
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -21,7 +22,7 @@ def sampled_positions(route, step_m: float = 1.0) -> np.ndarray:
     return route.position(route.arc_lengths(step_m))[:, :2]
 
 
-def check_flyable_and_clear(route, obstacles, zones):
+def check_flyable_and_clear(route, obstacles, zones, polygons=()):
     """What the issue asks of a re-planned route, measured independently of the planner's own
     clearance code: by dense sampling (1 m: a sample is within 0.5 m of every point)."""
     assert np.allclose(route.start_m[:2], START[:2]) and np.allclose(route.end_m[:2], GOAL[:2], atol=1e-9)
@@ -33,9 +34,30 @@ def check_flyable_and_clear(route, obstacles, zones):
         assert distance.min() > SAFETY_M - 0.5
     for zone in zones:
         assert np.all(np.linalg.norm(points - zone.centre_m, axis=1) > zone.radius_m - 0.5)
+    for polygon in polygons:
+        assert polygon_distances_m(polygon, points).min() > SAFETY_M - 0.5
     # and exactly, by the planner's own measure: every clearance exceeds what is required
-    keep_out = KeepOut.around(obstacles, SAFETY_M, [z.footprint for z in zones])
+    keep_out = KeepOut.around([*obstacles, *polygons], SAFETY_M, [z.footprint for z in zones])
     assert len(keep_out) == 0 or np.all(keep_out.clear(keep_out.clearances_m(route)))
+
+
+def polygon_distances_m(polygon, points: np.ndarray) -> np.ndarray:
+    """Distance of each point to `polygon` (0 inside), by matplotlib's point-in-polygon test and the
+    distance to each edge: independent of the planner's polygon code."""
+    vertices = np.asarray(polygon.vertices_m)
+    a, b = vertices, np.roll(vertices, -1, axis=0)
+    edge = b - a
+    along = np.clip(np.einsum("pek,ek->pe", points[:, None, :] - a, edge) / np.sum(edge * edge, axis=1), 0.0, 1.0)
+    nearest = a + along[..., None] * edge
+    distances = np.linalg.norm(points[:, None, :] - nearest, axis=2).min(axis=1)
+    return np.where(MplPath(vertices).contains_points(points), 0.0, distances)
+
+
+def rectangle(centre, half_length_m: float, half_width_m: float, angle_rad: float) -> Polygon:
+    u = np.array([math.cos(angle_rad), math.sin(angle_rad)])
+    v = np.array([-u[1], u[0]])
+    corners = [np.asarray(centre) + i * half_length_m * u + j * half_width_m * v for i, j in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+    return Polygon(tuple(tuple(map(float, c)) for c in corners))
 
 
 def clear_of_ends(centre, radius_m) -> bool:
@@ -45,16 +67,36 @@ def clear_of_ends(centre, radius_m) -> bool:
 field = st.lists(st.tuples(st.floats(150.0, 1850.0), st.floats(-400.0, 400.0), st.floats(20.0, 120.0)), min_size=1, max_size=12)
 
 
+rectangles = st.lists(st.tuples(st.floats(150.0, 1850.0), st.floats(-400.0, 400.0), st.floats(10.0, 100.0),
+                                 st.floats(10.0, 60.0), st.floats(0.0, math.pi)), max_size=3)
+
+
 @settings(max_examples=25, deadline=None)
-@given(field, st.lists(st.tuples(st.floats(300.0, 1700.0), st.floats(-500.0, 500.0), st.floats(40.0, 150.0)), max_size=2))
-def test_replanned_routes_clear_every_obstacle_and_never_enter_air_defence(obstacle_specs, zone_specs):
+@given(field, st.lists(st.tuples(st.floats(300.0, 1700.0), st.floats(-500.0, 500.0), st.floats(40.0, 150.0)), max_size=2),
+       rectangles)
+def test_replanned_routes_clear_every_obstacle_and_never_enter_air_defence(obstacle_specs, zone_specs, rectangle_specs):
     obstacles = [Cylinder((x, y), r) for x, y, r in obstacle_specs if clear_of_ends((x, y), r)]
     zones = [AirDefenceZone((x, y), r) for x, y, r in zone_specs if clear_of_ends((x, y), r)]
-    keep_out = KeepOut.around(obstacles, SAFETY_M, [z.footprint for z in zones])
+    polygons = [rectangle((x, y), a, b, angle) for x, y, a, b, angle in rectangle_specs if clear_of_ends((x, y), math.hypot(a, b))]
+    keep_out = KeepOut.around([*obstacles, *polygons], SAFETY_M, [z.footprint for z in zones])
     try:
         route = replan(START, GOAL, RADIUS_M, keep_out)
     except NoRouteError:
         return  # a field may leave no way through; what is returned must be clear, and is below
+    check_flyable_and_clear(route, obstacles, zones, polygons)
+
+
+def test_a_route_is_found_around_footprints_too_close_to_pass_between():
+    """Found by a random field: between x = 180 and 470 m cylinders and an air-defence zone
+    overlap (their keep-outs touch) from y = −420 to +400 m, so every point beside the first
+    obstacle hit falls inside a neighbour; the route goes around the whole group (the field is
+    open north of y = 400 m)."""
+    obstacles = [Cylinder(c, r) for c, r in (((635.7, 240.8), 37.1), ((1455.3, -204.9), 69.5), ((179.9, -351.0), 55.8),
+                                             ((370.7, 81.5), 103.2), ((590.7, -282.8), 66.9), ((1629.2, -357.7), 75.5),
+                                             ((698.2, 264.4), 58.7), ((972.0, -82.3), 95.5), ((332.0, 292.4), 88.9),
+                                             ((1113.4, 195.2), 88.6), ((313.2, -239.2), 97.2), ((390.7, -332.2), 59.9))]
+    zones = [AirDefenceZone((466.7, -154.5), 148.7), AirDefenceZone((1445.1, 191.8), 117.2)]
+    route = replan(START, GOAL, RADIUS_M, KeepOut.around(obstacles, SAFETY_M, [z.footprint for z in zones]))
     check_flyable_and_clear(route, obstacles, zones)
 
 
