@@ -5,8 +5,8 @@
   (`FollowingEnvelope.cross_track_bound_m`: V dt/(2 k_orbit) + (V dt)²/R + 4ζτV²dt/(e R), see
   formation_guidance.path_following) of what the aircraft was sent to fly: its planned route,
   then on past the goal along the goal's heading (the run-out the guidance appends). Distances
-  are exact, to the route's lines and arcs (planner.KeepOut of a point-sized cylinder per state),
-  horizontally; the altitude is held to the route's (planar routes).
+  are exact, to the route's lines and arcs (`swarm_analysis.route_following.distances_to`, what
+  `uavswarm flight` reports), horizontally; the altitude is held to the route's (planar routes).
 - Safety: every pair apart by more than safety_distance_m at equal times, every obstacle cleared
   by more than the safety radius r_s, no air-defence zone ever entered (zone margin 0).
 - The goal reached: the guidance crossed the goal's half-plane and flies the run-out (its
@@ -18,31 +18,10 @@ import itertools
 
 import numpy as np
 
-from planner import Chain, Cylinder, KeepOut, Line
-from formation_guidance.path_following import FollowingEnvelope, segments_through_poses
-
-POINT_RADIUS_M = 1e-9
-"""Radius of the cylinder that stands for a recorded position when its distance is measured."""
-
-
-def flown_geometry(scenario, aircraft_plan) -> Chain:
-    """The planned route at its altitude, then the run-out along the goal's heading."""
-    route = aircraft_plan.flown.route
-    heading = route.tangent(route.length_m)
-    run_out = Line(route.end_m, heading, aircraft_plan.task.airspeed_mps * scenario.duration_s)
-    return Chain(route.parts + (run_out,), planar=True)
-
-
-def distances_to(geometry, positions_m: np.ndarray) -> np.ndarray:
-    """Exact horizontal distance of each position to `geometry`'s lines and arcs."""
-    points = KeepOut([Cylinder(tuple(p[:2]), POINT_RADIUS_M) for p in positions_m], np.zeros(len(positions_m)))
-    return points.clearances_m(geometry) + POINT_RADIUS_M
-
-
-def envelope(scenario, aircraft_id: str) -> FollowingEnvelope:
-    task = scenario.planner.aircraft[aircraft_id]
-    model = scenario.spec(aircraft_id).model
-    return FollowingEnvelope(task.airspeed_mps, scenario.step_s, task.turn_radius_m, model.tau_course_s, scenario.guidance.gains)
+from planner import KeepOut
+from formation_guidance.path_following import segments_through_poses
+from swarm_analysis.route_following import distances_to, flown_geometry
+from swarm_analysis.route_following import following_envelope as envelope
 
 
 def states_of(topics: dict, aircraft_id: str) -> tuple[np.ndarray, np.ndarray]:

@@ -9,13 +9,14 @@ itself.
 - Lockstep ≡ in-process: every recorded state, command, broadcast and reference agrees to 1e-9.
 - The flight (tests/paper002_checks.py): within the derived cross-track bound of each route, no
   pair closer than the safety distance, obstacles cleared by more than r_s, no air-defence zone
-  entered, both goals reached.
+  entered, both goals reached; `uavswarm flight` reports the same figures and writes its plots.
 - The start: an aircraft builds its step and announces readiness only once its route has arrived
   (so the clock cannot tick before every aircraft has one); alone, without a planner, it waits
   its discovery timeout and fails saying so.
 """
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -71,9 +72,34 @@ def test_lockstep_run_equals_inprocess_run(lockstep_run, inprocess_run, scenario
         assert worst <= 1e-9, f"{topic}: lockstep and in-process differ by {worst}"
 
 
-def test_the_aircraft_follow_their_routes_safely_to_their_goals(lockstep_run, scenario):
-    check_flight(scenario, by_topic(lockstep_run))
+@pytest.fixture(scope="module")
+def checked_flight(lockstep_run, scenario):
+    return check_flight(scenario, by_topic(lockstep_run))
+
+
+def test_the_aircraft_follow_their_routes_safely_to_their_goals(lockstep_run, scenario, checked_flight):
     assert_goals_reached(scenario, guidance_statuses(lockstep_run))
+
+
+def test_uavswarm_flight_reports_the_run_and_writes_its_plots(lockstep_run, scenario, checked_flight, tmp_path):
+    """The command a user runs on the recording (it reads the recording's states and plans its
+    scenario again): the figures the checks computed from the raw messages, exit 0 (every limit
+    met), and both plots."""
+    result = subprocess.run([BIN / "uavswarm", "flight", lockstep_run, "--json", "--plots", tmp_path],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    reported = json.loads(result.stdout)
+    assert reported["safe_and_within_bounds"] is True
+    for aircraft_id in scenario.ids:
+        figures = reported["aircraft"][aircraft_id]
+        for key, checked_key in (("max_cross_track_m", "max cross-track m"), ("bound_m", "bound m"),
+                                 ("schedule_error_m", "max |p - p_d(t)| m"), ("obstacle_clearance_m", "obstacle clearance m"),
+                                 ("air_defence_clearance_m", "air-defence clearance m")):
+            assert figures[key] == pytest.approx(checked_flight[f"{aircraft_id} {checked_key}"], abs=1e-9), key
+    assert reported["closest_m"]["uav1-uav2"] == pytest.approx(checked_flight["uav1-uav2 closest m"], abs=1e-9)
+    for name in ("flight.png", "cross_track.png"):
+        data = (tmp_path / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, name
 
 
 def test_an_aircraft_without_its_route_never_gets_ready(processes, dds_env):

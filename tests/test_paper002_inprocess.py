@@ -13,12 +13,15 @@ the in-process runner, the run the DDS end-to-end test compares its lockstep run
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from conftest import PAPER002_SCENARIO, by_topic, guidance_statuses
 from paper002_checks import assert_goals_reached, check_flight, envelope
 from formation_guidance.path_following import LineSegment, segments_through_poses
+from swarm_analysis.route_following import route_flight
 from uav_sim_node import wire
 from uav_sim_node.runner import run_inprocess
 from uav_sim_node.scenario import load
@@ -91,3 +94,18 @@ def test_the_margins_make_the_flight_safe_by_construction(scenario):
         assert planner.following_margin_m >= bound
         assert aircraft.flown.clearance_m - bound > planner.safety_radius_m
         assert aircraft.flown.air_defence_clearance_m - bound > planner.zone_margin_m
+
+
+def test_route_flight_meets_its_limits_only_while_every_figure_does(run, scenario):
+    """`uavswarm flight`'s verdict (its exit code): the figures of this run meet every limit, and
+    breaking any one of them — a bound below the error flown, an obstacle or an air-defence zone
+    closer than allowed, a pair too close — breaks the verdict."""
+    flight = route_flight(run)
+    assert flight.safe_and_within_bounds
+    first = flight.aircraft[0]
+    broken = {"bound_m": 0.5 * float(first.cross_track_m.max()), "obstacle_clearance_m": flight.safety_radius_m,
+              "air_defence_clearance_m": flight.zone_margin_m}
+    for field, value in broken.items():
+        aircraft = (dataclasses.replace(first, **{field: value}),) + flight.aircraft[1:]
+        assert not dataclasses.replace(flight, aircraft=aircraft).safe_and_within_bounds, field
+    assert not dataclasses.replace(flight, closest_m={"uav1-uav2": flight.safety_distance_m}).safe_and_within_bounds

@@ -15,11 +15,12 @@ CLASS_COLOURS = {"no-fly": "#d62728", "impaired": "#ff7f0e", "free": "#f4f4f4"}
 ROUTE_COLOURS = ("#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf")
 
 
-def draw_plan(plan: Plan, path, step_m: float = 5.0, title: str | None = None) -> Path:
+def draw_plan(plan: Plan, path, step_m: float = 5.0, title: str | None = None, tracks=None) -> Path:
     """Write the map of `plan` to the PNG `path`: cells shaded by cluster class (no-fly, impaired
     control, free), air-defence zones (solid red) and EW zones (dashed orange, labelled with their
     suppression probability), obstacles (cylinders with their safety radius, dotted), every aircraft's ranked
-    routes (thin) and the one it flies (thick), start and goal poses. Returns the path written."""
+    routes (thin) and the one it flies (thick), start and goal poses; and `tracks`, if given
+    (aircraft id → (n, ≥2) positions flown, m), black dashed over the routes. Returns the path written."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -64,6 +65,9 @@ def draw_plan(plan: Plan, path, step_m: float = 5.0, title: str | None = None) -
             axes.plot(pose[0], pose[1], marker, color=colour)
             axes.arrow(pose[0], pose[1], 2.0 * area.cell_m * np.cos(pose[2]), 2.0 * area.cell_m * np.sin(pose[2]),
                        color=colour, width=0.05 * area.cell_m)
+    for aircraft_id, positions in (tracks or {}).items():
+        positions = np.asarray(positions)
+        axes.plot(positions[:, 0], positions[:, 1], color="k", lw=0.9, ls="--", label=f"{aircraft_id} flown")
     handles, _ = axes.get_legend_handles_labels()
     handles += [Patch(color=CLASS_COLOURS[c], alpha=0.5, label=f"{c} cluster") for c in classes]
     axes.legend(handles=handles, loc="upper left", fontsize=8)

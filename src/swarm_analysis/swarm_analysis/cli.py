@@ -88,6 +88,19 @@ def cmd_plan(args) -> int:
     return 0
 
 
+def cmd_flight(args) -> int:
+    """Paper 002: how a recorded run followed its planned routes (exit 1 if a bound or a safety
+    limit was not met)."""
+    from .route_following import flight_json, format_flight, plot_flight, route_flight
+
+    flight = route_flight(args.run)
+    print(flight_json(flight) if args.json else format_flight(flight))
+    if args.plots:
+        for path in plot_flight(flight, Path(args.plots)):
+            print(f"plot: {path}", file=sys.stderr)
+    return 0 if flight.safe_and_within_bounds else 1
+
+
 def cmd_sim(args) -> int:
     from uav_sim_node.runner import run_inprocess
 
@@ -215,6 +228,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write plan.png (zones, clusters, obstacles, routes) and plan.json into this directory")
     p.add_argument("--json", action="store_true", help="print the ranked routes as JSON")
     p.set_defaults(func=cmd_plan)
+    p = sub.add_parser("flight", help="paper 002: a recorded run against its planned routes (cross-track error and "
+                                      "its bound, clearances, closest approaches)")
+    p.add_argument("run", help="run directory or .mcap file of a scenario with a planner: section")
+    p.add_argument("--plots", help="write flight.png (map with the flown tracks) and cross_track.png into this directory")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_flight)
     p = sub.add_parser("topics", help="print the topic table")
     p.set_defaults(func=cmd_topics)
     return parser
