@@ -158,26 +158,33 @@ class Replanner:
 
     def intermediate_points(self, leg: _Leg) -> list[Pose2]:
         """Poses beside the footprint `leg` hits, on both sides of the leg, heading along it (Fig. 3);
-        and, when footprints too close together to pass between join it, poses beside that whole
-        group (else every pose beside the first can fall inside a neighbour: no route found where one
-        exists around the group)."""
-        group = self.blocking_group(leg.blocking)
+        if every one of them falls inside a neighbour, poses beside the whole group of footprints
+        too close to pass between (`blocking_group`): else the search would end there with no
+        route where one exists around the group. Only then, so that the search (and its time) is
+        unchanged wherever the poses beside the first footprint do."""
         start, goal = leg.path.start_pose, leg.path.goal_pose
         chord = np.array([goal[0] - start[0], goal[1] - start[1]])
         heading = math.atan2(chord[1], chord[0]) if np.any(chord != 0.0) else start[2]
+        points = self._points_beside((leg.blocking,), heading)
+        if not points:
+            group = self.blocking_group(leg.blocking)
+            points = self._points_beside(tuple(group), heading) if len(group) > 1 else []
+        return points
+
+    def _points_beside(self, members: tuple[int, ...], heading: float) -> list[Pose2]:
+        """Clear poses heading `heading` on both sides of footprints `members` (the first is the one
+        hit), beyond every member's bounding circle along the normal through the first's centre."""
         normal = np.array([-math.sin(heading), math.cos(heading)])
-        centre = self.keep_out.footprints[leg.blocking].bounding_centre_m
+        centre = self.keep_out.footprints[members[0]].bounding_centre_m
+        allowance_m = float(np.max(self.keep_out.required_m[list(members)])) + self.radius_m
         points = []
-        for members in ((leg.blocking,), group) if len(group) > 1 else ((leg.blocking,),):
-            allowance_m = float(np.max(self.keep_out.required_m[list(members)])) + self.radius_m
-            for offset, side in itertools.product(self.settings.waypoint_offsets, (1.0, -1.0)):
-                # Beyond every member's bounding circle, measured along the normal from the blocking one.
-                extent_m = max(side * float(normal @ (self.keep_out.footprints[k].bounding_centre_m - centre))
-                               + self.keep_out.footprints[k].bounding_radius_m for k in members)
-                position = centre + side * normal * (extent_m + offset * allowance_m)
-                pose = (float(position[0]), float(position[1]), heading)
-                if np.all(self.keep_out.clear(self.keep_out.point_clearances_m(pose))):
-                    points.append(pose)
+        for offset, side in itertools.product(self.settings.waypoint_offsets, (1.0, -1.0)):
+            extent_m = max(side * float(normal @ (self.keep_out.footprints[k].bounding_centre_m - centre))
+                           + self.keep_out.footprints[k].bounding_radius_m for k in members)
+            position = centre + side * normal * (extent_m + offset * allowance_m)
+            pose = (float(position[0]), float(position[1]), heading)
+            if np.all(self.keep_out.clear(self.keep_out.point_clearances_m(pose))):
+                points.append(pose)
         return points
 
     def plan(self, start: Pose2, goal: Pose2, via: tuple[Pose2, ...] = ()) -> WaypointRoute:
