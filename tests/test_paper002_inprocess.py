@@ -18,11 +18,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import PAPER002_SCENARIO, by_topic, guidance_statuses
+from conftest import DEFAULT_SCENARIO, PAPER002_SCENARIO, by_topic, guidance_statuses
 from paper002_checks import assert_goals_reached, check_flight, envelope
 from formation_guidance.path_following import LineSegment, segments_through_poses
 from swarm_analysis.route_following import route_flight
 from uav_sim_node import wire
+from uav_sim_node.recording import RecordingError
 from uav_sim_node.runner import run_inprocess
 from uav_sim_node.scenario import load
 
@@ -109,3 +110,9 @@ def test_route_flight_meets_its_limits_only_while_every_figure_does(run, scenari
         aircraft = (dataclasses.replace(first, **{field: value}),) + flight.aircraft[1:]
         assert not dataclasses.replace(flight, aircraft=aircraft).safe_and_within_bounds, field
     assert not dataclasses.replace(flight, closest_m={"uav1-uav2": flight.safety_distance_m}).safe_and_within_bounds
+
+
+def test_route_flight_refuses_a_run_without_planned_routes(tmp_path):
+    run = run_inprocess(load(DEFAULT_SCENARIO, duration_s=0.2), tmp_path / "default")
+    with pytest.raises(RecordingError, match="flies no planned routes"):
+        route_flight(run)
