@@ -3,9 +3,11 @@ observers built from them.
 
     formation: {type: orbit, center_m, radius_m, airspeed_mps, direction, slots_deg}
              | {type: formation_change, start_m, velocity_mps, stage_times_s, time_constant_s, offsets_m}
+             | {type: planned_routes}                  the planner's routes (paper 002)
     guidance:  {type: reference_tracking, <gains>}
              | {type: sliding_mode, surface_per_s, position_per_s2, reaching_per_s, observer: {...}}
              | {type: circular_formation, orbit_gain, phase_gain_per_s, min_airspeed_mps, max_airspeed_mps}
+             | {type: path_following, line_gain_per_m, approach_angle_deg, orbit_gain}
 """
 from __future__ import annotations
 
@@ -134,7 +136,18 @@ class FormationChangeConfig(Config):
                                         self.time_constant_s)
 
 
-Formation = Annotated[Union[OrbitConfig, FormationChangeConfig], Field(discriminator="type")]
+class PlannedRoutesConfig(Config):
+    """Paper 002: every aircraft flies the route the planner plans for it (the `planner:`
+    section), p_d(t) being that route at the aircraft's airspeed from its departure. The scenario
+    loader builds p_d from the plan; this section only says so."""
+
+    type: Literal["planned_routes"]
+
+    def slot_phase_rad(self, _index: int, _count: int) -> float:
+        return 0.0
+
+
+Formation = Annotated[Union[OrbitConfig, FormationChangeConfig, PlannedRoutesConfig], Field(discriminator="type")]
 
 
 # ----------------------------------------------------------------------------- guidance
@@ -253,7 +266,22 @@ class CircularFormationConfig(Config):
         return PhaseSpacing(orbit.airspeed_mps, self.phase_gain_per_s, orbit.radius_m, self.min_airspeed_mps, self.max_airspeed_mps)
 
 
-Guidance = Annotated[Union[ReferenceTrackingConfig, SlidingModeConfig, CircularFormationConfig], Field(discriminator="type")]
+
+class PathFollowingConfig(Config):
+    """Beard & McLain ch. 10-11: straight-line and orbit vector fields over the route's lines and
+    arcs, switched by half-plane tests (`path_following.PathFollowingGuidance`)."""
+
+    type: Literal["path_following"]
+    line_gain_per_m: float = Field(gt=0.0, description="k_path of the straight-line field (1/m)")
+    approach_angle_deg: float = Field(gt=0.0, le=90.0, description="χ_∞, the course far from a line relative to it (deg)")
+    orbit_gain: float = Field(gt=0.0, description="k_orbit of the orbit field (dimensionless)")
+
+    @property
+    def gains(self) -> VectorFieldGains:
+        return VectorFieldGains(self.line_gain_per_m, math.radians(self.approach_angle_deg), self.orbit_gain)
+
+
+Guidance = Annotated[Union[ReferenceTrackingConfig, SlidingModeConfig, CircularFormationConfig, PathFollowingConfig], Field(discriminator="type")]
 
 
 def observer_type(guidance) -> str:

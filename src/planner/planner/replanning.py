@@ -141,17 +141,47 @@ class Replanner:
                                f"footprint {k}, which requires more than {self.keep_out.required_m[k]:.1f} m: no route "
                                f"can leave or reach it")
 
+    def blocking_group(self, index: int) -> np.ndarray:
+        """The footprints no route can pass between, starting from footprint `index`: linked when
+        the gap between their bounding circles is less than both clearances plus a turn diameter
+        2R (room to turn into the gap and out of it). Indices, `index` first."""
+        centres = np.array([f.bounding_centre_m for f in self.keep_out.footprints])
+        reach = np.array([f.bounding_radius_m for f in self.keep_out.footprints]) + self.keep_out.required_m
+        group, frontier = [index], [index]
+        while frontier:
+            k = frontier.pop()
+            gaps = np.linalg.norm(centres - centres[k], axis=1) - reach - reach[k]
+            linked = [int(j) for j in np.flatnonzero(gaps < 2.0 * self.radius_m) if j not in group]
+            group += linked
+            frontier += linked
+        return np.array(group)
+
     def intermediate_points(self, leg: _Leg) -> list[Pose2]:
-        """Poses beside the footprint `leg` hits, on both sides of the leg, heading along it (Fig. 3)."""
-        footprint = self.keep_out.footprints[leg.blocking]
+        """Poses beside the footprint `leg` hits, on both sides of the leg, heading along it (Fig. 3);
+        if every one of them falls inside a neighbour, poses beside the whole group of footprints
+        too close to pass between (`blocking_group`): else the search would end there with no
+        route where one exists around the group. Only then, so that the search (and its time) is
+        unchanged wherever the poses beside the first footprint do."""
         start, goal = leg.path.start_pose, leg.path.goal_pose
         chord = np.array([goal[0] - start[0], goal[1] - start[1]])
         heading = math.atan2(chord[1], chord[0]) if np.any(chord != 0.0) else start[2]
+        points = self._points_beside((leg.blocking,), heading)
+        if not points:
+            group = self.blocking_group(leg.blocking)
+            points = self._points_beside(tuple(group), heading) if len(group) > 1 else []
+        return points
+
+    def _points_beside(self, members: tuple[int, ...], heading: float) -> list[Pose2]:
+        """Clear poses heading `heading` on both sides of footprints `members` (the first is the one
+        hit), beyond every member's bounding circle along the normal through the first's centre."""
         normal = np.array([-math.sin(heading), math.cos(heading)])
-        allowance_m = self.keep_out.required_m[leg.blocking] + self.radius_m
+        centre = self.keep_out.footprints[members[0]].bounding_centre_m
+        allowance_m = float(np.max(self.keep_out.required_m[list(members)])) + self.radius_m
         points = []
         for offset, side in itertools.product(self.settings.waypoint_offsets, (1.0, -1.0)):
-            position = footprint.bounding_centre_m + side * normal * (footprint.bounding_radius_m + offset * allowance_m)
+            extent_m = max(side * float(normal @ (self.keep_out.footprints[k].bounding_centre_m - centre))
+                           + self.keep_out.footprints[k].bounding_radius_m for k in members)
+            position = centre + side * normal * (extent_m + offset * allowance_m)
             pose = (float(position[0]), float(position[1]), heading)
             if np.all(self.keep_out.clear(self.keep_out.point_clearances_m(pose))):
                 points.append(pose)
