@@ -7,14 +7,10 @@
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
-PACKAGES := event_comm collision_avoidance formation_guidance planner uav_sim_node swarm_analysis
 STAMP := $(VENV)/.uavswarm-installed
 
-$(STAMP): requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.py)
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -r requirements.lock
-	$(PY) -m pip install --quiet --no-deps $(foreach p,$(PACKAGES),-e src/$(p))
+$(STAMP): scripts/install.sh requirements.lock $(wildcard src/*/setup.py)
+	scripts/install.sh $(VENV) $(PYTHON)
 	touch $(STAMP)
 
 demo: $(STAMP)
