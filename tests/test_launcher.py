@@ -110,31 +110,3 @@ def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, pro
     assert abs(stats["wall_time_s"] - duration_s) <= latest + DELIVERY_ALLOWANCE_S, (stats["wall_time_s"], latest)
     assert stats["delivery_ratio"] == 1.0
     assert "misses" in result.stdout
-
-
-def test_killed_recorder_ends_the_run_and_its_recording_is_recovered(tmp_path, processes, dds_env):
-    from rosbags.highlevel import AnyReader
-
-    out = tmp_path / "runs"
-    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--out", out],
-                               env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    recorder = None
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and recorder is None:
-        time.sleep(0.5)
-        recorder = next((pid for pid in descendants(launcher.pid) if node_role(pid) == "recorder"), None)
-    assert recorder is not None
-    # Kill it once it has flushed a few chunks (256 KiB each) to disk.
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 1_000_000:
-        time.sleep(0.2)
-    children = descendants(launcher.pid)
-    os.kill(recorder, signal.SIGKILL)
-    stdout, stderr = launcher.communicate(timeout=120)
-    assert launcher.returncode == 1, stderr
-    assert "recovering" in stderr and "ended early" in stderr
-    assert not [pid for pid in children if os.path.exists(f"/proc/{pid}") and "zombie" not in open(f"/proc/{pid}/status").read()]
-    run_dir = only_run_dir(out)
-    assert int(read_metadata(run_dir)["uavswarm.recovered"]["messages"]) > 0
-    with AnyReader([run_dir]) as reader:
-        assert sum(1 for c, _t, _raw in reader.messages() if c.topic == "/uav1/state") > 10

@@ -5,7 +5,7 @@
 #                          [--duration S] [--trigger periodic|static|dynamic]
 #                          [--avoidance apf_cbf|apf|cone_cbf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
-#                          [--ros-args ARGS... [--]]
+#                          [--foreign refuse|warn] [--probe S] [--ros-args ARGS... [--]]
 #
 # The scenario is validated first: an invalid file exits 2 before any process starts.
 # --namespace puts the whole swarm under NS (aircraft K in NS/uavK, the clock and recorder in NS);
@@ -16,7 +16,14 @@
 # gets a ROS_DOMAIN_ID of its own unless one is set. Every process is tracked by PID and stopped
 # with SIGINT, then SIGKILL after the grace period, also when the launcher itself is interrupted
 # (Ctrl-C) or the timeout passes. Prints the recording's path and its summary; exits non-zero
-# when any aircraft process failed. Process logs go to RUN_DIR/logs/.
+# when any aircraft process failed, naming each process that failed and how (exit status or
+# the signal that killed it). Process logs go to RUN_DIR/logs/.
+# Before anything starts, a probe listens on the domain for --probe S (default 1): ROS nodes it
+# finds were not started by this launcher, and it refuses the domain (exit 2), or with
+# --foreign warn says so and goes on. With ROS_SECURITY_ENABLE=true (ROS_SECURITY_* pass through
+# to every process) each process gets the enclave of its own name (NS/recorder, NS/clock, NS/uavK)
+# and the launcher first checks the keystore holds them and the middleware has DDS Security; if
+# not it exits 2 naming the cause (the PyPI wheels' Fast DDS has no security plugins).
 set -u
 set -m  # own process groups: children keep SIGINT (non-interactive bash ignores it in background jobs)
 
@@ -26,8 +33,8 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5
-namespace="" ros_args=()
-usage() { sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+namespace="" ros_args=() foreign=refuse probe_s=1
+usage() { sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -42,6 +49,8 @@ while [ $# -gt 0 ]; do
     --timeout) timeout=${2:-}; shift 2 ;;
     --grace) grace=${2:-}; shift 2 ;;
     --namespace) namespace=${2:-}; shift 2 ;;
+    --foreign) foreign=${2:-}; shift 2 ;;
+    --probe) probe_s=${2:-}; shift 2 ;;
     --ros-args) ros_args+=("$1"); shift
                 while [ $# -gt 0 ] && [ "$1" != -- ]; do ros_args+=("$1"); shift; done
                 [ $# -gt 0 ] && shift ;;
@@ -51,6 +60,8 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$scenario" ] || { echo "swarm.sh: --scenario FILE is required" >&2; exit 2; }
 case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expected lockstep or realtime" >&2; exit 2 ;; esac
+case "$foreign" in refuse|warn) ;; *) echo "swarm.sh: --foreign '$foreign': expected refuse or warn" >&2; exit 2 ;; esac
+case "$probe_s" in ''|*[!0-9.]*|*.*.*) echo "swarm.sh: --probe '$probe_s': expected a duration in seconds" >&2; exit 2 ;; esac
 case "$namespace" in ''|/*) namespace=${namespace%/} ;; *) echo "swarm.sh: --namespace '$namespace': expected an absolute ROS namespace (/name)" >&2; exit 2 ;; esac
 for option in "grace:$grace" "timeout:${timeout:-0}"; do
   case "${option#*:}" in ''|*[!0-9]*) echo "swarm.sh: --${option%%:*} '${option#*:}': expected a whole number of seconds" >&2; exit 2 ;; esac
@@ -81,12 +92,43 @@ if [ -z "${ROS_DOMAIN_ID:-}" ]; then
   claimed_domain=$("$PY" -m uav_sim_node.domain claim --owner $$) || exit 1
   export ROS_DOMAIN_ID=$claimed_domain
 fi
+
+# Preflight (nodes/preflight.py): DDS Security as the environment asks, nobody else on the domain.
+secured=0 enclaves=()
+if [ "${ROS_SECURITY_ENABLE:-}" = true ]; then
+  secured=1
+  enclaves=(--enclave "$namespace/recorder")
+  [ "$mode" = lockstep ] && enclaves+=(--enclave "$namespace/clock")
+  for id in "${ids[@]}"; do enclaves+=(--enclave "$namespace/$id"); done
+fi
+enclave_of() { [ $secured -eq 1 ] && printf '%s\n' --ros-args --enclave "$namespace/$1"; }
+refuse_start() {  # message: nothing was started; leave no run directory behind
+  echo "swarm.sh: $1" >&2
+  rmdir "$run_dir/logs" "$run_dir" 2>/dev/null
+  [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
+  exit 2
+}
+preflight_err=$(mktemp)
+foreign_nodes=$("$PY" -m uav_sim_node.nodes.preflight --probe-s "$probe_s" "${enclaves[@]}" 2>"$preflight_err"); preflight=$?
+preflight_cause=$(sed -n 's/^security: //p' "$preflight_err"); rm -f "$preflight_err"
+case $preflight in
+  0) ;;
+  3) refuse_start "$preflight_cause" ;;
+  4) found=$(sed -n 's/^foreign: //p' <<<"$foreign_nodes" | paste -sd ' ')
+     if [ "$foreign" = warn ]; then
+       echo "swarm.sh: warning: ROS_DOMAIN_ID=$ROS_DOMAIN_ID has nodes this launcher did not start ($found); joining it (--foreign warn)" >&2
+     else
+       refuse_start "ROS_DOMAIN_ID=$ROS_DOMAIN_ID has nodes this launcher did not start: $found. Use a domain of its own (unset ROS_DOMAIN_ID to get one) or --foreign warn to join anyway"
+     fi ;;
+  *) refuse_start "the preflight probe failed (status $preflight)" ;;
+esac
 started_at=$(date +%s)
 
 common=(--scenario "$scenario" "${overrides[@]}")
 # ROS arguments: the launcher's own (namespaces, sim time) first, the user's after them, so theirs win.
 swarm_ros=(--ros-args -r "__ns:=${namespace:-/}")
 pids=() aircraft_pids=()
+declare -A role_of=()  # pid -> recorder, clock or the aircraft id, for the failure report
 progress=()
 [ -t 2 ] && progress=(--progress)
 
@@ -99,10 +141,26 @@ stop_all() {
     [ $alive -eq 0 ] && break
     sleep 0.1
   done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}"; do
+    if kill -KILL "$pid" 2>/dev/null; then
+      echo "swarm.sh: ${role_of[$pid]} (pid $pid) did not stop within $grace s of SIGINT: killed" | tee -a "$run_dir/logs/launcher.log" >&2
+    fi
+  done
   for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null; done
   "$PY" -m uav_sim_node.shm --since "$started_at" 2>/dev/null
   [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
+}
+# How a process ended, from its wait status: a signal that killed it (status 128 + n), else its
+# exit status. Our nodes exit 130 themselves on SIGINT/SIGTERM, which reads the same as death by SIGINT.
+how_ended() {
+  local rc=$1
+  if [ "$rc" -gt 128 ] && [ "$rc" -le 192 ]; then echo "killed by SIG$(kill -l $((rc - 128))) (status $rc)"
+  else echo "exited with status $rc"; fi
+}
+report_failure() {  # pid status: one line on stderr and in the launcher log, naming the process
+  local line="swarm.sh: ${role_of[$1]} (pid $1) $(how_ended "$2") before the run ended"
+  echo "$line" >&2
+  echo "$line" >>"$run_dir/logs/launcher.log"
 }
 interrupted=0
 on_signal() { interrupted=1; }
@@ -114,21 +172,22 @@ trap on_signal INT TERM
 recorder_nice=0
 [ "$mode" = lockstep ] && recorder_nice=10
 if [ ${#progress[@]} -gt 0 ]; then
-  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${progress[@]}" "${swarm_ros[@]}" "${ros_args[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
+  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${progress[@]}" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
 else
-  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/recorder.log" 2>&1 &
+  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" >"$run_dir/logs/recorder.log" 2>&1 &
 fi
 recorder_pid=$!
-pids+=("$recorder_pid")
+pids+=("$recorder_pid") role_of[$recorder_pid]=recorder
 if [ "$mode" = lockstep ]; then
-  "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
-  pids+=($!)
+  "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" $(enclave_of clock) "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
+  pids+=($!) role_of[$!]=clock
 fi
 for id in "${ids[@]}"; do
   own_ros=(--ros-args -r "__ns:=$namespace/$id")
   [ "$mode" = lockstep ] && own_ros+=(-p use_sim_time:=true)
+  [ $secured -eq 1 ] && own_ros+=(--enclave "$namespace/$id")
   "$PY" -m uav_sim_node.nodes.aircraft "${common[@]}" --id "$id" --mode "$mode" "${own_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/$id.log" 2>&1 &
-  pids+=($!) aircraft_pids+=($!)
+  pids+=($!) aircraft_pids+=($!) role_of[$!]=$id
 done
 echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
 
@@ -153,6 +212,7 @@ for pid in "${pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
     wait "$pid"; rc=$?
     if [ $rc -ne 0 ]; then
+      report_failure "$pid" "$rc"
       case " ${aircraft_pids[*]} " in *" $pid "*) failed=$((failed + 1)) ;; *) infrastructure_failed=1 ;; esac
     fi
   fi

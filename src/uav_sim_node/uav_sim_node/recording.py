@@ -85,7 +85,36 @@ def msgdef_text(type_name: str) -> str:
 
 
 CHUNK_BYTES = 256 * 1024
-"""Small chunks: what a killed recorder loses is at most the chunk it was filling."""
+"""Small chunks: what a killed recorder loses is at most the chunk it was filling (the run's file
+is written through, `WrittenThrough`, so every finished chunk is in the operating system's hands)."""
+MESSAGE_RECORD_BYTES = 31
+"""An MCAP Message record around its data: opcode 1, length 8, channel id 2, sequence 4, log and
+publish time 8 each (MCAP spec, Message (op=0x05))."""
+
+
+class WrittenThrough:
+    """A file whose every write reaches the operating system at once. The MCAP writer writes to
+    its stream only when it finishes a record outside a chunk or a whole chunk (with its message
+    index), so a finished chunk never waits in a user-space buffer that a SIGKILL would lose.
+    (Not a RawIOBase: `mcap.writer.Writer` wraps those in a BufferedWriter of its own, which it
+    never flushes.)"""
+
+    def __init__(self, path: Path):
+        self._file = open(path, "wb")
+
+    def write(self, data) -> int:
+        written = self._file.write(data)
+        self._file.flush()
+        return written
+
+    def tell(self) -> int:
+        return self._file.tell()
+
+    def flush(self) -> None:
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
 
 
 def start_writer(stream, library: str) -> Writer:
@@ -104,7 +133,7 @@ class RunWriter:
             raise RecordingError(f"run directory {self.run_dir} already holds a recording: refusing to overwrite it")
         self.run_dir.mkdir(parents=True, exist_ok=True)
         self.mcap_path = self.run_dir / f"{self.run_dir.name}_0.mcap"
-        self._file = open(self.mcap_path, "wb")
+        self._file = WrittenThrough(self.mcap_path)
         self._writer = start_writer(self._file, "uavswarm")
         self._writer.add_metadata("rosbag2", {"ROS_DISTRO": ROS_DISTRO})
         self._writer.add_metadata("uavswarm", {k: str(v) for k, v in facts.items()})
