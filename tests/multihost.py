@@ -11,7 +11,9 @@ Discovery between the namespaces, three ways (`discovery=`):
     (rmw_fastrtps adds them as Fast DDS initial peers);
   * "xml_peers": multicast blocked, a Fast DDS XML profile (FASTRTPS_DEFAULT_PROFILES_FILE) whose
     default participant lists the hosts as initialPeersList, ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
-    so that rmw_fastrtps leaves the profile's discovery as it is.
+    so that rmw_fastrtps leaves the profile's discovery as it is;
+  * "mixed_peers": multicast blocked, the services alternate between the two unicast ways (in
+    compose order: recorder static peers, clock XML, uav1 static peers, ...): one swarm.
 Traffic is UDPv4 only (FASTDDS_BUILTIN_TRANSPORTS, set in the image): the namespaces share
 /dev/shm, and shared memory would carry the data past a cut link.
 """
@@ -36,7 +38,7 @@ COMPOSE = REPO / "docker" / "compose.yaml"
 DOCKERFILE = REPO / "docker" / "Dockerfile"
 IMAGE_PYTHON = "/opt/uavswarm/.venv/bin/python"
 WITNESS = Path(__file__).resolve().parent / "witness.py"
-DISCOVERY = ("multicast", "static_peers", "xml_peers")
+DISCOVERY = ("multicast", "static_peers", "xml_peers", "mixed_peers")
 
 
 def dockerfile_instruction(name: str, path: Path = DOCKERFILE) -> list[str]:
@@ -119,22 +121,23 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
             addresses = list(hosts.address.values())
             if discovery != "multicast":
                 hosts.block_multicast()
-            if discovery == "static_peers":
-                env["ROS_STATIC_PEERS"] = ";".join(addresses)
-            if discovery == "xml_peers":
-                profile = out / "peers.xml"
-                profile.write_text(peers_profile(addresses))
-                env.update(FASTRTPS_DEFAULT_PROFILES_FILE=str(profile), ROS_AUTOMATIC_DISCOVERY_RANGE="SYSTEM_DEFAULT")
+            profile = out / "peers.xml"
+            profile.write_text(peers_profile(addresses))
+            by_static_peers = dict(env, ROS_STATIC_PEERS=";".join(addresses))
+            by_profile = dict(env, FASTRTPS_DEFAULT_PROFILES_FILE=str(profile), ROS_AUTOMATIC_DISCOVERY_RANGE="SYSTEM_DEFAULT")
+            env_of = {service: {"multicast": env, "static_peers": by_static_peers, "xml_peers": by_profile,
+                                "mixed_peers": (by_static_peers, by_profile)[i % 2]}[discovery]
+                      for i, service in enumerate(commands)}
             overrides = {"duration": duration_s, "discovery_timeout": discovery_timeout_s}
             scenario = commands["clock"][commands["clock"].index("--scenario") + 1]
             witness_log = open(logs / "witness.log", "w")
             witness = hosts.start("clock", [sys.executable, WITNESS, "--scenario", scenario, "--duration", duration_s,
-                                            "--out", out / "witness.jsonl"], env=env, cwd=REPO, stdout=witness_log, stderr=witness_log)
+                                            "--out", out / "witness.jsonl"], env=env_of["clock"], cwd=REPO, stdout=witness_log, stderr=witness_log)
             started = {}
             for service, argv in commands.items():
                 log = open(logs / f"{service}.log", "w")
                 extra = {"out": run_dir} if service == "recorder" else {}
-                started[service] = hosts.start(service, local_argv(argv, **overrides, **extra), env=env, cwd=REPO,
+                started[service] = hosts.start(service, local_argv(argv, **overrides, **extra), env=env_of[service], cwd=REPO,
                                                stdout=log, stderr=log)
             result = HostedRun(run_dir, {}, [], logs)
             aircraft = [s for s in commands if s.startswith("uav")]

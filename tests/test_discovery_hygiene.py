@@ -47,7 +47,7 @@ def test_runs_default_to_localhost_discovery_and_a_domain_of_their_own(tmp_path,
     get LOCALHOST and a claimed domain, and the two domains differ."""
     env = {k: v for k, v in os.environ.items() if k not in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS")}
     env["UAVSWARM_PYTHON"] = sys.executable
-    launchers = [processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "4", "--out", tmp_path / f"runs{i}"],
+    launchers = [processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "1", "--out", tmp_path / f"runs{i}"],
                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(2)]
     environments = {}
     deadline = time.monotonic() + 60

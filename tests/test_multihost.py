@@ -7,8 +7,9 @@ A link cut mid-run (uav4's switch port down for PARTITION_S) stalls the lockstep
 needs every aircraft's ack before the next tick, so no tick follows the cut until the link is
 back; reliable DDS then retransmits what was lost (the participants' 20 s lease outlasts the
 cut, so nobody is forgotten), the run resumes and completes with the in-process result, every
-process exiting 0. With multicast blocked at every host, discovery by unicast peers (ROS_STATIC_PEERS,
-or a Fast DDS XML initial-peers profile) forms the same swarm.
+process exiting 0. With multicast blocked at every host, discovery by unicast peers forms the
+same swarm: half the hosts use ROS_STATIC_PEERS, half a Fast DDS XML initial-peers profile
+(each way alone: `multihost.run_hosted_swarm(..., "static_peers" | "xml_peers")`, bench/partition.py).
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ from uav_sim_node.scenario import load
 
 pytestmark = [pytest.mark.dds, pytest.mark.skipif(bool(reason := unavailable_reason()), reason=reason or "")]
 
-PARTITION_DURATION_S = 20.0
+PARTITION_DURATION_S = 12.0
 PARTITION_S = 3.0
 SETTLE_S = 0.5
 """After the cut, what was already on its way (an ack in a socket buffer, a tick in flight) may
@@ -74,10 +75,10 @@ def test_partition_stalls_the_lockstep_which_resumes_and_completes_as_in_process
     assert_equal_runs(run.run_dir, inprocess(tmp_path, PARTITION_DURATION_S))
 
 
-@pytest.mark.parametrize("discovery", ["static_peers", "xml_peers"])
-def test_unicast_peers_form_the_swarm_with_multicast_blocked(tmp_path, discovery):
+def test_unicast_peers_form_the_swarm_with_multicast_blocked(tmp_path):
+    """Half the hosts discover by ROS_STATIC_PEERS, half by a Fast DDS XML initial-peers profile."""
     duration_s = 4.0
-    run = run_hosted_swarm(tmp_path / "hosted", duration_s, discovery)
+    run = run_hosted_swarm(tmp_path / "hosted", duration_s, "mixed_peers")
     assert run.exit_codes == {service: 0 for service in service_commands()}, (run.exit_codes, run.logs)
     assert all(n > 0 for n in run.multicast_dropped.values()), f"every host tried multicast and had it dropped: {run.multicast_dropped}"
     assert_nothing_lost(run, duration_s)

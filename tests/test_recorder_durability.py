@@ -39,7 +39,7 @@ def start_run_and_witness(tmp_path, processes, env):
     """A long lockstep run under the launcher, and a witness joining once its processes exist (after
     the launcher's domain probe, which would count the witness as a foreign node)."""
     out = tmp_path / "runs"
-    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--out", out],
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--settle", "2", "--out", out],
                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not list(out.glob("*/logs/uav4.log")):

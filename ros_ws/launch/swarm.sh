@@ -5,7 +5,7 @@
 #                          [--duration S] [--trigger periodic|static|dynamic]
 #                          [--avoidance apf_cbf|apf|cone_cbf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
-#                          [--foreign refuse|warn] [--probe S] [--ros-args ARGS... [--]]
+#                          [--foreign refuse|warn] [--probe S] [--settle S] [--ros-args ARGS... [--]]
 #
 # The scenario is validated first: an invalid file exits 2 before any process starts.
 # --namespace puts the whole swarm under NS (aircraft K in NS/uavK, the clock and recorder in NS);
@@ -33,7 +33,7 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5
-namespace="" ros_args=() foreign=refuse probe_s=1
+namespace="" ros_args=() foreign=refuse probe_s=1 settle_s=10
 usage() { sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -51,6 +51,7 @@ while [ $# -gt 0 ]; do
     --namespace) namespace=${2:-}; shift 2 ;;
     --foreign) foreign=${2:-}; shift 2 ;;
     --probe) probe_s=${2:-}; shift 2 ;;
+    --settle) settle_s=${2:-}; shift 2 ;;
     --ros-args) ros_args+=("$1"); shift
                 while [ $# -gt 0 ] && [ "$1" != -- ]; do ros_args+=("$1"); shift; done
                 [ $# -gt 0 ] && shift ;;
@@ -63,7 +64,7 @@ case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expecte
 case "$foreign" in refuse|warn) ;; *) echo "swarm.sh: --foreign '$foreign': expected refuse or warn" >&2; exit 2 ;; esac
 case "$probe_s" in ''|*[!0-9.]*|*.*.*) echo "swarm.sh: --probe '$probe_s': expected a duration in seconds" >&2; exit 2 ;; esac
 case "$namespace" in ''|/*) namespace=${namespace%/} ;; *) echo "swarm.sh: --namespace '$namespace': expected an absolute ROS namespace (/name)" >&2; exit 2 ;; esac
-for option in "grace:$grace" "timeout:${timeout:-0}"; do
+for option in "grace:$grace" "timeout:${timeout:-0}" "settle:$settle_s"; do
   case "${option#*:}" in ''|*[!0-9]*) echo "swarm.sh: --${option%%:*} '${option#*:}': expected a whole number of seconds" >&2; exit 2 ;; esac
 done
 
@@ -191,10 +192,10 @@ for id in "${ids[@]}"; do
 done
 echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
 
-# Wait for every process to end by itself. Once one has ended, the others get $settle s to follow
+# Wait for every process to end by itself. Once one has ended, the others get --settle s (10) to follow
 # (they do at once when the run is complete); a run with a dead recorder, clock or aircraft would
 # otherwise wait forever. Ctrl-C and the timeout end the wait too.
-timed_out=0 first_exit="" settle=10
+timed_out=0 first_exit="" settle=$settle_s
 while [ $interrupted -eq 0 ]; do
   alive=0
   for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=$((alive + 1)); done
