@@ -66,6 +66,19 @@ def service_commands(compose: Path = COMPOSE) -> dict[str, list[str]]:
     return {name: [*spec.get("entrypoint", default), *spec.get("command", [])] for name, spec in services.items()}
 
 
+def roster_commands(roster: list[str], compose: Path = COMPOSE) -> dict[str, list[str]]:
+    """The compose services for another roster: recorder and clock as they are, one aircraft
+    service per id, each uav1's command with its own --id (as the compose file says to add more)."""
+    commands = service_commands(compose)
+    template = commands["uav1"]
+    aircraft = {}
+    for aircraft_id in roster:
+        argv = list(template)
+        argv[argv.index("--id") + 1] = aircraft_id
+        aircraft[aircraft_id] = argv
+    return {"recorder": commands["recorder"], "clock": commands["clock"], **aircraft}
+
+
 def local_argv(argv: list[str], **overrides) -> list[str]:
     """A container argv as run here: this interpreter for the image's, `--key value` overrides
     before the ROS arguments (argparse keeps the last of a repeated option)."""
@@ -104,12 +117,14 @@ class HostedRun:
 
 
 def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast", partition: Partition | None = None,
-                     timeout_s: float = 240.0, discovery_timeout_s: float = 30.0) -> HostedRun:
+                     timeout_s: float = 240.0, discovery_timeout_s: float = 30.0, scenario: Path | None = None,
+                     roster: list[str] | None = None) -> HostedRun:
     """One lockstep run of the compose swarm, one namespace per service; every process and
-    namespace is gone when it returns or raises."""
+    namespace is gone when it returns or raises. `scenario` and `roster` (its `--aircraft N` ids)
+    replace the compose file's scenario and aircraft services."""
     if discovery not in DISCOVERY:
         raise ValueError(f"discovery = {discovery!r}: expected one of {DISCOVERY}")
-    commands = service_commands()
+    commands = roster_commands(roster) if roster else service_commands()
     out = Path(out)
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
@@ -129,9 +144,14 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
                                 "mixed_peers": (by_static_peers, by_profile)[i % 2]}[discovery]
                       for i, service in enumerate(commands)}
             overrides = {"duration": duration_s, "discovery_timeout": discovery_timeout_s}
-            scenario = commands["clock"][commands["clock"].index("--scenario") + 1]
+            if scenario is not None:
+                overrides["scenario"] = scenario
+            if roster:
+                overrides["aircraft"] = len(roster)
+            scenario = scenario or commands["clock"][commands["clock"].index("--scenario") + 1]
             witness_log = open(logs / "witness.log", "w")
             witness = hosts.start("clock", [sys.executable, WITNESS, "--scenario", scenario, "--duration", duration_s,
+                                            *(["--aircraft", len(roster)] if roster else []),
                                             "--out", out / "witness.jsonl"], env=env_of["clock"], cwd=REPO, stdout=witness_log, stderr=witness_log)
             started = {}
             for service, argv in commands.items():

@@ -6,8 +6,10 @@ what it heard, with the wall time it heard it, as JSON lines.
 Line kinds: {"wall_s": ..., "tick": k} and {"wall_s": ..., "ack": "uavK", "step": k, "broadcasts_sent": n}.
 An ack of step k says what its sender sent up to step k: k + 1 states and commands and
 n broadcasts (`lockstep.py`); so the witness knows what was sent without the recorder's word,
-and its tick times show when the lockstep stalled. It runs until SIGINT/SIGTERM (exit 0) or the
-end tick, and takes no part in the protocol: the clock counts only its own acknowledgers.
+and its tick times show when the lockstep stalled. It runs until SIGINT/SIGTERM (exit 0) or it has
+heard every aircraft's ack of the last step (the end tick alone is not enough: DDS does not order
+messages of different writers, so it may overtake an ack), and takes no part in the protocol: the
+clock counts only its own acknowledgers.
 """
 from __future__ import annotations
 
@@ -29,11 +31,14 @@ def add_witness_arguments(parser) -> None:
 def run(session, args, scenario) -> int:
     heard: list[dict] = []
     final = scenario.final_step
+    finished: set[str] = set()
 
     def on_tick(msg) -> None:
         heard.append({"wall_s": time.time(), "tick": int(msg.data[0])})
 
     def on_ack(aircraft: str, msg) -> None:
+        if msg.data[0] == final:
+            finished.add(aircraft)
         if msg.data[0] != READY_STEP:
             heard.append({"wall_s": time.time(), "ack": aircraft, "step": int(msg.data[0]), "broadcasts_sent": int(msg.data[1])})
 
@@ -42,7 +47,7 @@ def run(session, args, scenario) -> int:
     subscriptions += [node.create_subscription(wire.UInt64MultiArray, f"{a}/ack", lambda m, a=a: on_ack(a, m), SWARM_QOS)
                       for a in scenario.ids]
     try:
-        session.spin_until(lambda: any(h.get("tick", -1) > final for h in heard[-1:]))
+        session.spin_until(lambda: len(finished) == len(scenario.ids))
     except Interrupted:
         pass
     with open(args.out, "w") as out:
