@@ -88,6 +88,18 @@ def run_case(name: str, partition_s: float, workdir: Path) -> dict:
     }
 
 
+def markdown(rows: list[dict]) -> str:
+    """The README's table of the rows."""
+    lines = ["| case | avoidance | cut | stall s | clean exits | sent | recorded | collisions | min sep m (safety m) | tracking RMS m | max diff from in-process |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['case']} | {r['avoidance']} | {r['cut_host']}, {r['partition_s']:g} s | {r['stall_s']:.1f} | "
+                     f"{'yes' if r['clean_exits'] else 'no: ' + str(r['exit_codes'])} | {r['messages_sent']} | {r['messages_recorded']} | "
+                     f"{r['collisions']} | {r['min_separation_m']:.1f} ({r['safety_distance_m']:g}) | {r['tracking_rms_m']:.2f} | "
+                     f"{r['max_abs_diff_inprocess']:.1e} |")
+    return "\n".join(lines)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--partition-s", type=float, default=10.0)
@@ -108,6 +120,7 @@ def main() -> int:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"host": platform.node(), "partition_s": args.partition_s, "discovery": "multicast",
                                     "transport": "UDPv4", "rows": rows}, indent=2) + "\n")
+    print(markdown(rows))
     print(f"wrote {args.out}")
     return 0
 

@@ -28,6 +28,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from contextlib import ExitStack
+
 import yaml
 
 from netns import Hosts
@@ -131,7 +133,7 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
     run_dir = out / "run"
     domain = claim(os.getpid())
     try:
-        with Hosts(commands) as hosts:
+        with Hosts(commands) as hosts, ExitStack() as files:
             env = dict(os.environ, **image_env(), ROS_DOMAIN_ID=str(domain))
             addresses = list(hosts.address.values())
             if discovery != "multicast":
@@ -149,13 +151,13 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
             if roster:
                 overrides["aircraft"] = len(roster)
             scenario = scenario or commands["clock"][commands["clock"].index("--scenario") + 1]
-            witness_log = open(logs / "witness.log", "w")
+            witness_log = files.enter_context(open(logs / "witness.log", "w"))
             witness = hosts.start("clock", [sys.executable, WITNESS, "--scenario", scenario, "--duration", duration_s,
                                             *(["--aircraft", len(roster)] if roster else []),
                                             "--out", out / "witness.jsonl"], env=env_of["clock"], cwd=REPO, stdout=witness_log, stderr=witness_log)
             started = {}
             for service, argv in commands.items():
-                log = open(logs / f"{service}.log", "w")
+                log = files.enter_context(open(logs / f"{service}.log", "w"))
                 extra = {"out": run_dir} if service == "recorder" else {}
                 started[service] = hosts.start(service, local_argv(argv, **overrides, **extra), env=env_of[service], cwd=REPO,
                                                stdout=log, stderr=log)
