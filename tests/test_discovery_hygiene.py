@@ -20,6 +20,10 @@ from uav_sim_node.recording import read_metadata
 
 pytestmark = pytest.mark.dds
 
+PROBE_S = 6.0
+"""Two of Fast DDS's 3 s announcement periods: the launcher's default probe (3 s) found a
+foreign node within 0.04-2.5 s on a machine loaded 4x over its cores; here the mechanism is
+under test, with room for a worse moment."""
 INTRUDER = r'''
 import sys, time, rclpy
 rclpy.init()
@@ -33,11 +37,12 @@ def test_a_domain_with_foreign_nodes_is_refused_or_joined_with_a_warning(tmp_pat
     intruder = processes.start([sys.executable, "-c", INTRUDER, "60"], env=dds_env, stdout=subprocess.PIPE, text=True)
     assert intruder.stdout.readline().strip() == "up"
     out = tmp_path / "runs"
-    refused = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "0.5")
+    refused = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "0.5", "--probe", str(PROBE_S))
     assert refused.returncode == 2, refused.stderr
     assert f"ROS_DOMAIN_ID={dds_env['ROS_DOMAIN_ID']} has nodes this launcher did not start: /elsewhere/intruder" in refused.stderr
     assert not list(out.glob("*")), "nothing may be started nor left behind on a refused domain"
-    joined = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "0.5", "--foreign", "warn")
+    joined = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "0.5", "--foreign", "warn",
+                       "--probe", str(PROBE_S))
     assert joined.returncode == 0, joined.stderr
     assert "warning:" in joined.stderr and "/elsewhere/intruder" in joined.stderr and "joining it" in joined.stderr
 

@@ -18,7 +18,7 @@
 # (Ctrl-C) or the timeout passes. Prints the recording's path and its summary; exits non-zero
 # when any aircraft process failed, naming each process that failed and how (exit status or
 # the signal that killed it). Process logs go to RUN_DIR/logs/.
-# Before anything starts, a probe listens on the domain for --probe S (default 1): ROS nodes it
+# Before anything starts, a probe listens on the domain for --probe S (default 3): ROS nodes it
 # finds were not started by this launcher, and it refuses the domain (exit 2), or with
 # --foreign warn says so and goes on. With ROS_SECURITY_ENABLE=true (ROS_SECURITY_* pass through
 # to every process) each process gets the enclave of its own name (NS/recorder, NS/clock, NS/uavK)
@@ -33,7 +33,7 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5
-namespace="" ros_args=() foreign=refuse probe_s=1 settle_s=10
+namespace="" ros_args=() foreign=refuse probe_s=3 settle_s=10
 usage() { sed -n '2,27p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in

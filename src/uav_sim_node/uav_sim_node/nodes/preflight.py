@@ -93,7 +93,7 @@ def foreign_nodes(probe_s: float, enclave: str | None) -> list[str]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m uav_sim_node.nodes.preflight", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--probe-s", type=float, default=1.5, help="how long to listen for foreign nodes (s)")
+    parser.add_argument("--probe-s", type=float, default=3.0, help="how long to listen for foreign nodes (s)")
     parser.add_argument("--enclave", action="append", default=[], help="an enclave the run will use (repeat), with security on")
     args = parser.parse_args(argv)
     secured = security_requested()
