@@ -83,3 +83,20 @@ def test_unicast_peers_form_the_swarm_with_multicast_blocked(tmp_path):
     assert all(n > 0 for n in run.multicast_dropped.values()), f"every host tried multicast and had it dropped: {run.multicast_dropped}"
     assert_nothing_lost(run, duration_s)
     assert_equal_runs(run.run_dir, inprocess(tmp_path, duration_s))
+
+
+def own_namespaces(hosts) -> list[str]:
+    listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True, check=True).stdout.split()
+    return [name for name in listed if name.startswith(f"{hosts.prefix}-")]
+
+
+def test_hosts_clean_up_processes_and_namespaces_when_the_body_fails():
+    from netns import Hosts
+
+    with pytest.raises(RuntimeError, match="the test body failed"):
+        with Hosts(["a", "b"]) as hosts:
+            sleeper = hosts.start("b", ["sleep", "60"])
+            assert len(own_namespaces(hosts)) == 3  # a, b and the switch
+            raise RuntimeError("the test body failed")
+    assert sleeper.poll() is not None, "the process started in a host was stopped"
+    assert own_namespaces(hosts) == []
