@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import time
@@ -110,3 +111,16 @@ def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, pro
     assert abs(stats["wall_time_s"] - duration_s) <= latest + DELIVERY_ALLOWANCE_S, (stats["wall_time_s"], latest)
     assert stats["delivery_ratio"] == 1.0
     assert "misses" in result.stdout
+
+
+def test_a_process_that_exits_with_an_error_is_named_with_its_status(tmp_path, processes, dds_env):
+    """Every aircraft is given an id outside the roster (a ROS parameter the clock and the recorder
+    do not declare): each exits 2 (invalid input) at once, the launcher names each one with its
+    status, stops the waiting clock and recorder, and exits 1."""
+    out = tmp_path / "runs"
+    result = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "1", "--settle", "1",
+                       "--ros-args", "-p", "id:=uav99", "--")
+    assert result.returncode == 1, result.stderr
+    for aircraft in ("uav1", "uav2", "uav3", "uav4"):
+        assert re.search(rf"swarm\.sh: {aircraft} \(pid \d+\) exited with status 2 before the run ended", result.stderr), result.stderr
+    assert "recorder (pid" not in result.stderr and "clock (pid" not in result.stderr, "stopped by the launcher, not failed"
