@@ -8,12 +8,12 @@ forcing a broadcast on every step it acts, the receivers predicting the return l
 The envelope this test claims, checked on the case before it flies (never on the outcome):
 - 4-6 aircraft in slots of the y-z plane (|y| ≤ 125 m, |z| ≤ 45 m), every two at least 30 m
   apart at the start (parallel flight: no row active), at 200 m/s; at 1-2 s each is sent to the
-  slot of a random permutation through the formation change's exponential with τ = 3-4.5 s
-  (paper 001's file: 4 s), flown until 92 % of every change is done (2.5 τ + 1 s). Faster changes
-  leave the envelope's condition on the closing acceleration (`collision_cone` (ii): the
-  references accelerate towards each other at the envelope's limit for longer than the recovery
-  allows): over 100 random cases of bench/safety_swaps.py, 3 of the 36 with τ < 2.3 s came to
-  0.75-0.94 r̲_ij, none with τ ≥ 3 s (closest 1.27 r̲_ij);
+  slot of a random permutation through the formation change's exponential with τ = 1-4.5 s
+  (τ = 1 s is paper 001's text, 4 s its file; the desired lateral speed then jumps by up to
+  240 m/s, which the reference does not follow), flown until 92 % of every change is done
+  (2.5 τ + 1 s). The returns to the new slots accelerate references towards each other; the
+  time-to-go rows (`collision_cone.CollisionCone.pace_rows`) hold that to what the recovery can
+  turn (before them, 3 of 36 cases with τ < 2.3 s came to 0.75-0.94 r̲_ij);
 - in half the cases one obstacle (radius 15 m, r̲_ik = 49.5 m) on an aircraft's new path, up
   to 20 m off it, reached 8-10 s into the run (every encounter starts outside its activation
   region: the obstacle's reaches 1.24 km ahead at 200 m/s);
@@ -22,7 +22,7 @@ Inside it: every pair at least r̲_ij = 9 m apart and every aircraft at least r�
 obstacle's centre, continuously between the samples, in every case. The relaxed QP may run (a
 squeezed middle aircraft of a line, two encounters at once: `collision_cone` (iii)); it is no
 excuse: the distances are required all the same, and how often it ran is reported as an event.
-bench/safety_swaps.py flies 200 cases of the wider family (4-8 aircraft, τ 1-6 s) beside the
+bench/safety_swaps.py flies 100 or more cases of the wider family (4-8 aircraft, τ 1-6 s) beside the
 paper's `apf_cbf`.
 """
 from __future__ import annotations
@@ -54,7 +54,7 @@ def swap_cases(draw) -> SwapCase:
     cells = draw(st.permutations(range(len(CELLS_M))))[:n]
     slots = [(y + draw(st.floats(-JITTER_M, JITTER_M)), z + draw(st.floats(-JITTER_M, JITTER_M))) for y, z in (CELLS_M[c] for c in cells)]
     switch_s = draw(st.integers(50, 100)) * 0.02  # on a step
-    tau_s = draw(st.floats(3.0, 4.5))
+    tau_s = draw(st.floats(1.0, 4.5))
     obstacle = draw(st.none() | st.tuples(st.integers(0, n - 1), st.floats(-20.0, 20.0), st.floats(-20.0, 20.0),
                                           st.integers(0, 100).map(lambda k: OBSTACLE_FROM_S + 0.02 * k)))
     crossed_s = switch_s + round(2.5 * tau_s + 1.0, 1)  # 92 % of every slot change flown
