@@ -5,8 +5,11 @@
 #                          [--duration S] [--trigger periodic|static|dynamic]
 #                          [--avoidance apf_cbf|apf|cone_cbf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
-#                          [--ros-args ARGS... [--]]
+#                          [--faults KEY=VALUE,...] [--ros-args ARGS... [--]]
 #
+# --faults overrides keys of the scenario's faults: section (drop.model=independent,drop.probability=0.3,
+# delay.fixed_s=0.05,kill=[{aircraft: uav3, at_s: 20}], ...); kills and freezes are sent by a fault
+# injector process; an aircraft killed that way is reported, not counted as failed.
 # The scenario is validated first: an invalid file exits 2 before any process starts.
 # --namespace puts the whole swarm under NS (aircraft K in NS/uavK, the clock and recorder in NS);
 # the arguments after --ros-args (up to a --) go to every process as its ROS 2 arguments (remaps,
@@ -25,9 +28,9 @@ repo=$(cd "$here/../.." && pwd)
 PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
-scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5
+scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
 namespace="" ros_args=()
-usage() { sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,24p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -37,6 +40,7 @@ while [ $# -gt 0 ]; do
     --trigger) trigger=${2:-}; shift 2 ;;
     --avoidance) avoidance=${2:-}; shift 2 ;;
     --observer) observer=${2:-}; shift 2 ;;
+    --faults) faults=${2:-}; shift 2 ;;
     --out) out=${2:-}; shift 2 ;;
     --name) name=${2:-}; shift 2 ;;
     --timeout) timeout=${2:-}; shift 2 ;;
@@ -62,10 +66,15 @@ overrides=()
 [ -n "$trigger" ] && overrides+=(--trigger "$trigger")
 [ -n "$avoidance" ] && overrides+=(--avoidance "$avoidance")
 [ -n "$observer" ] && overrides+=(--observer "$observer")
+[ -n "$faults" ] && overrides+=(--faults "$faults")
 facts=$("$PY" -m swarm_analysis.cli describe "$scenario" "${overrides[@]}") || exit 2
 scenario_name=$(sed -n 's/^name=//p' <<<"$facts")
 sim_duration=$(sed -n 's/^duration_s=//p' <<<"$facts")
 read -r -a ids <<<"$(sed -n 's/^aircraft=//p' <<<"$facts")"
+read -r -a killed_ids <<<"$(sed -n 's/^killed=//p' <<<"$facts")"
+process_faults=$(sed -n 's/^process_faults=//p' <<<"$facts")
+# every broadcast of the run carries this number; receivers drop broadcasts without it (foreign writers)
+run_token=$(( (RANDOM << 30 | RANDOM << 15 | RANDOM) + 1 ))
 [ -n "$timeout" ] || timeout=$("$PY" -c "import sys; print(int(120 + 20 * float(sys.argv[1]) + 2 * int(sys.argv[2])))" "$sim_duration" "${#ids[@]}")
 
 [ -n "$name" ] || name="${scenario_name}_${mode}${trigger:+_$trigger}${avoidance:+_$avoidance}${observer:+_$observer}_$(date +%Y%m%d-%H%M%S)_$$"
@@ -86,7 +95,7 @@ started_at=$(date +%s)
 common=(--scenario "$scenario" "${overrides[@]}")
 # ROS arguments: the launcher's own (namespaces, sim time) first, the user's after them, so theirs win.
 swarm_ros=(--ros-args -r "__ns:=${namespace:-/}")
-pids=() aircraft_pids=()
+pids=() aircraft_pids=() aircraft_pid_args=() killed_pids=()
 progress=()
 [ -t 2 ] && progress=(--progress)
 
@@ -125,12 +134,23 @@ if [ "$mode" = lockstep ]; then
   pids+=($!)
 fi
 for id in "${ids[@]}"; do
-  own_ros=(--ros-args -r "__ns:=$namespace/$id")
+  own_ros=(--ros-args -r "__ns:=$namespace/$id" -p "run_token:=$run_token")
   [ "$mode" = lockstep ] && own_ros+=(-p use_sim_time:=true)
   "$PY" -m uav_sim_node.nodes.aircraft "${common[@]}" --id "$id" --mode "$mode" "${own_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/$id.log" 2>&1 &
   pids+=($!) aircraft_pids+=($!)
+  aircraft_pid_args+=(--pid "$id=$!")
+  case " ${killed_ids[*]} " in *" $id "*) killed_pids+=($!) ;; esac
 done
 echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
+# The fault injector is not waited for: it ends when its last signal is sent, which is no end of the run.
+injector_pid=""
+if [ "$process_faults" = yes ]; then
+  "$PY" -m uav_sim_node.nodes.faults "${common[@]}" --mode "$mode" "${aircraft_pid_args[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/faults.log" 2>&1 &
+  injector_pid=$!
+fi
+# An aircraft killed by fault injection ending is no end of the run either.
+watched=()
+for pid in "${pids[@]}"; do case " ${killed_pids[*]} " in *" $pid "*) ;; *) watched+=("$pid") ;; esac; done
 
 # Wait for every process to end by itself. Once one has ended, the others get $settle s to follow
 # (they do at once when the run is complete); a run with a dead recorder, clock or aircraft would
@@ -138,10 +158,10 @@ echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}"
 timed_out=0 first_exit="" settle=10
 while [ $interrupted -eq 0 ]; do
   alive=0
-  for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=$((alive + 1)); done
+  for pid in "${watched[@]}"; do kill -0 "$pid" 2>/dev/null && alive=$((alive + 1)); done
   [ $alive -eq 0 ] && break
   now=$(date +%s)
-  [ $alive -lt ${#pids[@]} ] && [ -z "$first_exit" ] && first_exit=$now
+  [ $alive -lt ${#watched[@]} ] && [ -z "$first_exit" ] && first_exit=$now
   [ -n "$first_exit" ] && [ $((now - first_exit)) -ge $settle ] && break
   if [ $((now - started_at)) -ge "$timeout" ]; then timed_out=1; break; fi
   sleep 0.2
@@ -152,11 +172,15 @@ for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left_running=$((left_r
 for pid in "${pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
     wait "$pid"; rc=$?
+    case " ${killed_pids[*]} " in
+      *" $pid "*) [ $rc -eq 137 ] && { echo "swarm.sh: pid $pid killed by fault injection (SIGKILL), as the scenario asks" >&2; continue; } ;;
+    esac
     if [ $rc -ne 0 ]; then
       case " ${aircraft_pids[*]} " in *" $pid "*) failed=$((failed + 1)) ;; *) infrastructure_failed=1 ;; esac
     fi
   fi
 done
+[ -n "$injector_pid" ] && kill -KILL "$injector_pid" 2>/dev/null && wait "$injector_pid" 2>/dev/null
 stop_all
 [ $interrupted -eq 1 ] && echo "swarm.sh: interrupted, all processes stopped" >&2
 [ $timed_out -eq 1 ] && echo "swarm.sh: timed out after $timeout s, all processes stopped" >&2

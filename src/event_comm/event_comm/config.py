@@ -153,10 +153,21 @@ class ExplicitGraph(Config):
 Graph = Annotated[Union[RingGraph, CompleteGraph, ExplicitGraph], Field(discriminator="type")]
 
 
+class StaleConfig(Config):
+    """When a receiver stops trusting a silent neighbour (`neighbours.NeighbourTable`)."""
+
+    after_s: Optional[float] = Field(None, gt=0.0, description="a neighbour whose last broadcast is older than this is stale (s; "
+                                                               "absent: never). Event triggers are silent by design: choose it "
+                                                               "above the longest inter-event time of a fault-free run")
+    uncertainty_growth_mps: Optional[float] = Field(None, gt=0.0, description="how fast a stale neighbour's uncertainty radius grows "
+                                                                            "(m/s; absent: the formation's speed)")
+
+
 class CommunicationConfig(Config):
     trigger: TriggerConfig
     graph: Graph
     estimate: EstimatorName = Field("zero_order_hold", description="how receivers fill the gaps between broadcasts")
+    stale: StaleConfig = Field(StaleConfig(), description="missing neighbours: when a silent one is treated conservatively")
 
 
 InEdges = Mapping[str, tuple[tuple[str, float], ...]]
@@ -171,6 +182,7 @@ class Communication:
     estimator: str
     in_edges: InEdges
     pinning: Mapping[str, float]
+    stale: StaleConfig = StaleConfig()
 
     @classmethod
     def resolve(cls, config: CommunicationConfig, ids: tuple[str, ...], policy: Optional[str] = None) -> Communication:
@@ -178,7 +190,7 @@ class Communication:
         `key = value: expected ...` form (keys relative to `communication.`)."""
         trigger = config.trigger if policy is None else _prefixed("trigger.", lambda: config.trigger.with_policy(policy))
         in_edges = _prefixed("graph.", lambda: config.graph.in_edges(ids))
-        return cls(trigger, config.estimate, in_edges, _pinning(config.graph.pinned, ids))
+        return cls(trigger, config.estimate, in_edges, _pinning(config.graph.pinned, ids), config.stale)
 
     @property
     def policy(self) -> str:

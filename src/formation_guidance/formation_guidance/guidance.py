@@ -109,10 +109,12 @@ class FormationGuidance:
                                             correction.position_m, correction.velocity_mps)
 
     def _bodies(self, t: float, neighbours: Sequence) -> MovingSpheres:
-        """The neighbours the filter keeps clear of: as estimated, or their corrected references."""
+        """The neighbours the filter keeps clear of: as estimated, or their corrected references;
+        a stale neighbour's sphere grows by its uncertainty radius (event_comm's `NeighbourTable`)."""
         states = [self._neighbour_reference(t, n) if self.protects_references else (n.position_m, n.velocity_mps) for n in neighbours]
         return MovingSpheres(np.array([p for p, _ in states], dtype=float).reshape(-1, 3),
-                             np.array([v for _, v in states], dtype=float).reshape(-1, 3), np.full(len(states), self.neighbour_radius_m))
+                             np.array([v for _, v in states], dtype=float).reshape(-1, 3),
+                             np.array([self.neighbour_radius_m + n.uncertainty_m for n in neighbours], dtype=float))
 
     def _neighbour_reference(self, t: float, n) -> tuple[np.ndarray, np.ndarray]:
         """(p_ref, v_ref) of a neighbour at t: p_d(t) plus its last broadcast correction, predicted

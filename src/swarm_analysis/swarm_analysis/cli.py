@@ -66,6 +66,8 @@ def cmd_describe(args) -> int:
     """What a launcher needs of a scenario, one `key=value` per line (after validating it whole)."""
     scenario = from_arguments(args)
     print(f"name={scenario.name}\nduration_s={scenario.duration_s!r}\naircraft={' '.join(scenario.ids)}")
+    process_faults = scenario.faults.kill or scenario.faults.freeze
+    print(f"process_faults={'yes' if process_faults else 'no'}\nkilled={' '.join(sorted({k.aircraft for k in scenario.faults.kill}))}")
     return 0
 
 

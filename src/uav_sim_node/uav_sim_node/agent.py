@@ -84,7 +84,8 @@ def build_agent(scenario: Scenario, aircraft_id: str) -> AircraftAgent:
     in_neighbours = [s for s, _ in comm.in_edges[aircraft_id]]
     own_estimate = estimator_named(comm.estimator, scenario.desired_trajectory(spec.id))
     gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate))
-    neighbours = NeighbourTable(in_neighbours, {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s in in_neighbours})
+    neighbours = NeighbourTable(in_neighbours, {s: estimator_named(comm.estimator, scenario.desired_trajectory(s)) for s in in_neighbours},
+                                comm.stale.after_s, comm.stale.uncertainty_growth_mps or scenario.formation.speed_mps)
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
 
 

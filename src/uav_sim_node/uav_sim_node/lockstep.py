@@ -12,6 +12,11 @@ Hence, at tick k, an aircraft
 so its information at step k is the broadcasts of steps ≤ k−1, as in the in-process runner.
 Carrying the counts in the tick (rather than having every aircraft also hear its in-neighbours'
 acks) saves each aircraft one delivery per in-neighbour per step.
+
+A lost aircraft (`LostWatch`: no acknowledgement within `faults.lost_after_s` of the others')
+is marked in every later tick by LOST_FLAG on its count, which stays at what it last
+acknowledged: its neighbours wait for nothing more of it, the recorder no longer waits for its
+messages, and the clock goes on with the rest.
 """
 from __future__ import annotations
 
@@ -32,28 +37,66 @@ class LockstepInbox:
             self.pending[sender].append(msg)
 
     def ready(self, announced: Mapping[str, int]) -> bool:
-        """`announced`: sender → n_j(k−1) from tick k."""
-        return all(self.released[s] + len(self.pending[s]) >= announced[s] for s in self.in_neighbours)
+        """`announced`: sender → n_j(k−1) from tick k; a lost sender is waited for no more."""
+        lost = getattr(announced, "lost", frozenset())
+        return all(self.released[s] + len(self.pending[s]) >= announced[s] for s in self.in_neighbours if s not in lost)
 
     def release(self, announced: Mapping[str, int]) -> list[tuple[str, object]]:
-        """The broadcasts the step may use and has not seen yet, in roster order of the senders."""
+        """The broadcasts the step may use and has not seen yet, in roster order of the senders
+        (of a lost sender, those of the announced that arrived)."""
         out = []
         for sender in self.in_neighbours:
-            while self.released[sender] < announced[sender]:
+            while self.released[sender] < announced[sender] and self.pending[sender]:
                 out.append((sender, self.pending[sender].popleft()))
                 self.released[sender] += 1
         return out
 
 
-def tick_data(k: int, roster: Iterable[str], broadcasts_sent: Mapping[str, int]) -> list[int]:
-    """Tick k as sent on /lockstep/tick: [k, n_1(k−1), ..., n_N(k−1)]."""
-    return [k, *(broadcasts_sent.get(a, 0) for a in roster)]
+LOST_FLAG = 1 << 63
+"""Set on a lost aircraft's count in the tick (a count never comes near 2^63)."""
 
 
-def parse_tick(data, roster: tuple[str, ...]) -> tuple[int, dict[str, int]]:
+class Announced(dict):
+    """sender → n_j(k−1) of a tick, and `lost`: the aircraft the clock declared lost."""
+
+    def __init__(self, counts: Mapping[str, int], lost: Iterable[str] = ()):
+        super().__init__(counts)
+        self.lost = frozenset(lost)
+
+
+def tick_data(k: int, roster: Iterable[str], broadcasts_sent: Mapping[str, int], lost: Iterable[str] = ()) -> list[int]:
+    """Tick k as sent on /lockstep/tick: [k, n_1(k−1), ..., n_N(k−1)], LOST_FLAG on a lost aircraft's n."""
+    lost = set(lost)
+    return [k, *(broadcasts_sent.get(a, 0) | (LOST_FLAG if a in lost else 0) for a in roster)]
+
+
+def parse_tick(data, roster: tuple[str, ...]) -> tuple[int, Announced]:
     if len(data) != len(roster) + 1:
         raise ValueError(f"tick with {len(data)} fields for a roster of {len(roster)} aircraft")
-    return int(data[0]), {a: int(n) for a, n in zip(roster, data[1:])}
+    counts = {a: int(n) & ~LOST_FLAG for a, n in zip(roster, data[1:])}
+    return int(data[0]), Announced(counts, (a for a, n in zip(roster, data[1:]) if int(n) & LOST_FLAG))
+
+
+class LostWatch:
+    """The clock's patience: an aircraft that has not acknowledged the current step `lost_after_s`
+    (wall time) after the tick went out is lost. `now` is a monotonic clock in seconds."""
+
+    def __init__(self, lost_after_s: float):
+        self.lost_after_s = lost_after_s
+        self.lost: dict[str, int] = {}  # aircraft → the step it did not acknowledge
+        self.tick_sent_at = None
+
+    def ticked(self, now: float) -> None:
+        self.tick_sent_at = now
+
+    def overdue(self, step: int, waiting_for: Iterable[str], now: float) -> list[str]:
+        """Declare lost (and return) those of `waiting_for` past the patience at `step`."""
+        if self.tick_sent_at is None or now - self.tick_sent_at < self.lost_after_s:
+            return []
+        newly = [a for a in waiting_for if a not in self.lost]
+        for a in newly:
+            self.lost[a] = step
+        return newly
 
 
 class RecorderLedger:
@@ -68,12 +111,14 @@ class RecorderLedger:
         self.final_step = final_step
         self.counts: dict[str, int] = {}
         self.announced: dict[int, dict[str, int]] = {}
+        self.lost: frozenset = frozenset()
 
     def on_message(self, topic: str) -> None:
         self.counts[topic] = self.counts.get(topic, 0) + 1
 
     def on_tick(self, k: int, broadcasts_sent: Mapping[str, int]) -> None:
-        """Tick k announces n_j(k−1)."""
+        """Tick k announces n_j(k−1) (and the lost aircraft, whose messages are no longer waited for)."""
+        self.lost = self.lost | getattr(broadcasts_sent, "lost", frozenset())
         if k > 0:
             self.announced[k - 1] = dict(broadcasts_sent)
 
@@ -87,7 +132,7 @@ class RecorderLedger:
         c = self.counts.get
         return all(c(f"/{a}/state", 0) >= k + 1 and c(f"/{a}/cmd", 0) >= min(k + 1, self.final_step)
                    and c(f"/{a}/broadcast", 0) >= announced[a] and c(f"/{a}/diagnostics", 0) >= self.diagnostics_due(k)
-                   for a in self.ids)
+                   for a in self.ids if a not in self.lost)
 
     def forget(self, k: int) -> None:
         self.announced.pop(k, None)

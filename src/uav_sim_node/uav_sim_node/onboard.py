@@ -1,24 +1,37 @@
 """One aircraft's step as messages: what both runners publish (or record) at step k, and how a
 received broadcast reaches the neighbour table. The in-process runner and the aircraft process
-call exactly this, so their recordings agree message for message."""
+call exactly this, so their recordings agree message for message.
+
+A received broadcast is numbered (`received`), checked (`wire.broadcast_rejection`: dropped and
+counted by reason in `rejected`), turned into a report and put on its way through the
+scenario's message faults (`faults.FaultyDelivery`); at step k the reports due by then reach the
+neighbour table (which drops duplicates and reports overtaken by newer ones as `stale`), before
+the aircraft decides."""
 from __future__ import annotations
 
+from collections import Counter
 from typing import Optional
 
-from event_comm import BroadcastReport
-
 from .agent import AircraftAgent
+from .faults import NO_FAULTS, FaultsConfig, FaultyDelivery
 from . import wire
 
 DIAGNOSTICS_PERIOD_S = 1.0
 
 
 class OnboardStack:
-    def __init__(self, agent: AircraftAgent, final_step: int):
+    """`faults`: the scenario's; `run_token`: the number every broadcast of the run carries (0:
+    broadcasts carry none and none is checked)."""
+
+    def __init__(self, agent: AircraftAgent, final_step: int, faults: FaultsConfig = NO_FAULTS, run_token: int = 0):
         self.agent = agent
         self.id = agent.id
         self.final_step = final_step
+        self.run_token = run_token
         self.received: dict[str, int] = {s: 0 for s in agent.neighbours.in_neighbours}
+        self.rejected: Counter[str] = Counter()
+        self.delivery = FaultyDelivery.for_receiver(faults, agent.step_s, aircraft_number(self.id),
+                                                    {s: aircraft_number(s) for s in agent.neighbours.in_neighbours})
         self.diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / agent.step_s))
         # One message object per topic, refilled each step (see `wire.odometry`).
         self.messages = {"state": wire.Odometry(), "cmd": wire.Vector3Stamped(), "broadcast": wire.Odometry(),
@@ -42,16 +55,18 @@ class OnboardStack:
 
         Except at the final step K (no interval follows it, so no command or broadcast is of use)
         the aircraft decides; a run of K steps thus has K+1 states, K commands and at most K
-        broadcasts. The order puts the lockstep critical path first: the ack (the clock's next
-        tick waits for it), then the broadcast (neighbours need it at the next step), then what
-        only the recorder reads: state, cmd, diagnostics when due."""
+        broadcasts. The order puts the lockstep critical path first: the broadcast (neighbours
+        need it at the next step), then the ack (the clock's next tick waits for it; after the
+        broadcast, so that an aircraft killed between the two never announces a broadcast it did
+        not send), then what only the recorder reads: state, cmd, diagnostics when due."""
         agent = self.agent
         t = agent.time_of(k)
         m = self.messages
+        for report in self.delivery.due(k):
+            agent.neighbours.receive(report)
         report = agent.decide(k) if k < self.final_step else None
-        out = [(self.topic("ack"), wire.ack_message(k, agent.gate.counters.events, m["ack"]))]
-        if report is not None:
-            out.append((self.topic("broadcast"), wire.broadcast_message(report, m["broadcast"])))
+        out = [(self.topic("broadcast"), wire.broadcast_message(report, m["broadcast"], self.run_token))] if report is not None else []
+        out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events, m["ack"])))
         out.append((self.topic("state"), wire.state_message(self.id, t, agent.kinematics(), m["state"])))
         if k < self.final_step:
             out.append((self.topic("cmd"), wire.command_message(t, agent.command, m["cmd"])))
@@ -65,11 +80,16 @@ class OnboardStack:
     def diagnostics(self, k: int, timing: Optional[dict]) -> dict[str, dict[str, object]]:
         c = self.agent.gate.counters
         rejected = self.agent.neighbours.rejected
+        d = self.delivery
         statuses = {
             f"{self.id}/event_comm": {"events": c.events, "forced_events": c.forced, "suppressed": c.suppressed, "last_inter_event_s": c.last_inter_event_s,
                                       **self.agent.gate.trigger.state(),
-                                      "rejected_unknown_sender": rejected["unknown_sender"], "rejected_invalid": rejected["invalid"],
-                                      "rejected_stale": rejected["stale"], "received": sum(self.received.values())},
+                                      "rejected_unknown_sender": rejected["unknown_sender"] + self.rejected["unknown_sender"],
+                                      "rejected_invalid": rejected["invalid"], "rejected_stale": rejected["stale"],
+                                      **{f"rejected_{reason}": self.rejected[reason] for reason in wire.BROADCAST_REJECTIONS},
+                                      "received": sum(self.received.values()),
+                                      "fault_dropped": d.dropped, "fault_delayed": d.delayed, "fault_duplicated": d.duplicated,
+                                      **self.agent.neighbours.status()},
             f"{self.id}/timing": {"step": k, **(timing or {})},
         }
         guidance = self.agent.guidance.diagnostics()
@@ -77,11 +97,36 @@ class OnboardStack:
             statuses[f"{self.id}/guidance"] = guidance
         return statuses
 
-    def on_broadcast(self, sender: str, msg) -> Optional[BroadcastReport]:
-        """A broadcast from `sender` arrived: number it and hand it to the neighbour table."""
+    def now_s(self) -> float:
+        """The time of the last step this aircraft took (its plant's time)."""
+        return self.agent.time_of(self.agent.next_step - 1)
+
+    def on_broadcast(self, sender: str, msg) -> bool:
+        """A broadcast heard on `sender`'s topic: count it, check it, and put it on its way to the
+        neighbour table (through the message faults). False when it is rejected."""
         if sender not in self.received:
-            self.agent.neighbours.rejected["unknown_sender"] += 1
-            return None
+            self.rejected["unknown_sender"] += 1
+            return False
         self.received[sender] += 1
-        report = wire.report_from_broadcast(sender, self.received[sender], msg)
-        return report if self.agent.neighbours.receive(report) else None
+        reason = wire.broadcast_rejection(sender, msg, self.now_s(), self.run_token)
+        if reason is not None:
+            self.rejected[reason] += 1
+            return False
+        report = wire.report_from_broadcast(sender, wire.carried_sequence(msg), msg)
+        self.delivery.push(sender, round(report.stamp_s / self.agent.step_s), report)
+        return True
+
+    def of_this_run(self, sender: str, msg) -> bool:
+        """Lockstep, before the inbox counts a message: False (and the rejection counted, by the
+        first reason that applies) for one that does not carry the run's token, so a foreign writer
+        on a neighbour's topic cannot shift the lockstep counts. This run's own messages are checked
+        after they are counted (`on_broadcast`)."""
+        if not self.run_token or wire.carried_token(msg) == float(self.run_token):
+            return True
+        self.rejected[wire.broadcast_rejection(sender, msg, self.now_s(), 0) or "foreign"] += 1
+        return False
+
+
+def aircraft_number(aircraft_id: str) -> int:
+    """uavK → K."""
+    return int(aircraft_id[3:])

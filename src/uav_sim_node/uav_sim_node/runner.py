@@ -12,6 +12,10 @@ within a step), and it gives a hook the truth at t_k before anyone acts on it: t
 comparison and the property tests read the plants there; the recording hook writes the messages.
 `run_inprocess` is this loop with the recording hook: the distributed runner's layout, log times
 in simulated time.
+
+Faults: the scenario's message faults act in each receiver's `OnboardStack`, as in the aircraft
+process; a killed aircraft (`faults.kill`) takes no step from the first t_k ≥ at_s on, and the
+others go on, as under the lockstep clock once it declared the aircraft lost.
 """
 from __future__ import annotations
 
@@ -39,7 +43,7 @@ class StepHook(Protocol):
 class InProcessSwarm:
     def __init__(self, scenario: Scenario):
         self.scenario = scenario
-        self.stacks = [OnboardStack(build_agent(scenario, a), scenario.final_step) for a in scenario.ids]
+        self.stacks = [OnboardStack(build_agent(scenario, a), scenario.final_step, scenario.faults) for a in scenario.ids]
         self.by_id = {s.id: s for s in self.stacks}
         self.out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
 
@@ -47,9 +51,15 @@ class InProcessSwarm:
     def agents(self):
         return [s.agent for s in self.stacks]
 
+    def alive(self, k: int) -> list[OnboardStack]:
+        """The aircraft that take step k: all but those killed at or before t_k."""
+        t = k * self.scenario.step_s
+        return [s for s in self.stacks if (killed := self.scenario.faults.killed_at_s(s.id)) is None or t < killed]
+
     def step(self, k: int, hooks: Iterable[StepHook] = ()) -> None:
         hooks = tuple(hooks)
-        for stack in self.stacks:
+        stacks = self.alive(k)
+        for stack in stacks:
             stack.advance(k)
         for hook in hooks:
             hook.advanced(k, self)
@@ -58,7 +68,7 @@ class InProcessSwarm:
         messages = [("/lockstep/tick", wire.serialize_message(wire.UInt64MultiArray(data=tick_data(k, self.scenario.ids, sent_so_far)))),
                     ("/clock", wire.serialize_message(wire.clock_message(k * self.scenario.step_s)))]
         broadcasts = []
-        for stack in self.stacks:
+        for stack in stacks:
             for topic, msg in stack.decide(k):
                 if topic.endswith("/ack"):
                     continue  # the ticks carry what acks say

@@ -39,6 +39,7 @@ from formation_guidance.references import Reference
 
 from .config import AircraftConfig, Config, DisturbanceConfig, GenerateConfig, InitialStateConfig, Model, NoDisturbanceConfig
 from .config_errors import ScenarioError, error_at, error_of, split_key
+from .faults import NO_FAULTS, FaultsConfig
 from .frames import velocity_from_course
 
 
@@ -60,6 +61,8 @@ class ScenarioFile(Config):
     disturbance: DisturbanceConfig = NoDisturbanceConfig(type="none")
     obstacles: list[ObstacleConfig] = Field([], description="spheres every aircraft keeps clear of")
     collision_avoidance: Optional[AvoidanceConfig] = None
+    faults: FaultsConfig = Field(NO_FAULTS, description="fault injection: lost, late, duplicated, reordered broadcasts; "
+                                                         "killed and frozen aircraft processes (`uav_sim_node.faults`)")
 
 
 def json_schema() -> dict:
@@ -115,6 +118,7 @@ class Scenario:
     disturbance: DisturbanceConfig
     obstacles: tuple[ObstacleConfig, ...]
     avoidance: Optional[AvoidanceConfig]  # None: the file has no collision_avoidance section
+    faults: FaultsConfig = NO_FAULTS
 
     @property
     def ids(self) -> tuple[str, ...]:
@@ -175,11 +179,15 @@ def validate(raw: dict) -> ScenarioFile:
 
 
 def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[float] = None, trigger: Optional[str] = None,
-            avoidance: Optional[str] = None, observer: Optional[str] = None) -> Scenario:
+            avoidance: Optional[str] = None, observer: Optional[str] = None, faults: Optional[str] = None) -> Scenario:
     """Validate the whole file, then apply the overrides `--aircraft N`, `--duration S`,
-    `--trigger POLICY`, `--avoidance METHOD` and `--observer TYPE`."""
+    `--trigger POLICY`, `--avoidance METHOD`, `--observer TYPE` and `--faults KEY=VALUE,...`
+    (keys of the `faults:` section, dotted: `drop.probability=0.3,delay.fixed_s=0.05`; they
+    replace the file's, and the whole section is validated again)."""
     _check_overrides(aircraft, duration_s, trigger, avoidance, observer)
     raw = parse(text)
+    if faults:
+        raw = {**raw, "faults": _fault_overrides(raw.get("faults"), faults)}
     file = validate(raw)
     duration = file.duration_s if duration_s is None else float(duration_s)
     if abs(duration / file.step_s - round(duration / file.step_s)) > 1e-6:
@@ -192,13 +200,49 @@ def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[floa
     if isinstance(guidance, SlidingModeConfig):
         _check_sliding_mode(roster, communication)
         _check_observer_grid(roster, guidance)
+    _check_faults(file.faults, ids, duration)
     return Scenario(file.name, text, duration, file.step_s, _safety_distance(file, raw), file.formation, roster, guidance,
-                    communication, file.disturbance, tuple(file.obstacles), avoidance)
+                    communication, file.disturbance, tuple(file.obstacles), avoidance, file.faults)
 
 
 def load(path: Union[str, Path], aircraft: Optional[int] = None, duration_s: Optional[float] = None, trigger: Optional[str] = None,
-         avoidance: Optional[str] = None, observer: Optional[str] = None) -> Scenario:
-    return resolve(load_text(path), aircraft, duration_s, trigger, avoidance, observer)
+         avoidance: Optional[str] = None, observer: Optional[str] = None, faults: Optional[str] = None) -> Scenario:
+    return resolve(load_text(path), aircraft, duration_s, trigger, avoidance, observer, faults)
+
+
+def _fault_overrides(section, overrides: str) -> dict:
+    """The file's `faults:` with `--faults` applied: `a.b=value` sets key b of mapping a (values
+    in YAML: numbers, `[...]` lists); `a=none` removes key a."""
+    merged = dict(section) if isinstance(section, dict) else {}
+    for item in overrides.split(","):
+        key, sep, text = item.partition("=")
+        path = [k.strip() for k in key.split(".")]
+        if not sep or not all(path):
+            raise ScenarioError("--faults", item, "KEY=VALUE pairs separated by commas, keys of the faults: section (drop.probability=0.1)")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ScenarioError(f"--faults {key}", text, "a YAML value") from None
+        node = merged
+        for name in path[:-1]:
+            child = node.get(name)
+            node[name] = dict(child) if isinstance(child, dict) else {}
+            node = node[name]
+        if value in (None, "none"):
+            node.pop(path[-1], None)
+        else:
+            node[path[-1]] = value
+    return merged
+
+
+def _check_faults(faults: FaultsConfig, ids: tuple[str, ...], duration_s: float) -> None:
+    """Process faults name aircraft of the roster, within the run."""
+    for kind, entries in (("kill", faults.kill), ("freeze", faults.freeze)):
+        for i, entry in enumerate(entries):
+            if entry.aircraft not in ids:
+                raise ScenarioError(f"faults.{kind}[{i}].aircraft", entry.aircraft, f"one of the roster {', '.join(ids)}")
+            if entry.at_s > duration_s:
+                raise ScenarioError(f"faults.{kind}[{i}].at_s", entry.at_s, f"a time within the run, ≤ duration_s = {duration_s:g}")
 
 
 def _check_overrides(aircraft, duration_s, trigger, avoidance, observer) -> None:
@@ -377,9 +421,11 @@ def add_arguments(parser, positional: bool = False, required: bool = True) -> No
     parser.add_argument("--trigger", help=f"broadcast trigger policy: {', '.join(POLICIES)} (default: the scenario's)")
     parser.add_argument("--avoidance", help=f"reference correction: {', '.join(METHODS)} (default: the scenario's)")
     parser.add_argument("--observer", help=f"disturbance observer: {', '.join(OBSERVER_TYPES)} (default: the scenario's)")
+    parser.add_argument("--faults", help="fault overrides KEY=VALUE,... of the faults: section, e.g. drop.model=independent,"
+                                         "drop.probability=0.3,delay.fixed_s=0.05 (parameter faults)")
 
 
 def from_arguments(args) -> Scenario:
     if args.scenario is None:
         raise ScenarioError("scenario file", None, "a scenario YAML file")
-    return load(args.scenario, args.aircraft, args.duration, args.trigger, args.avoidance, args.observer)
+    return load(args.scenario, args.aircraft, args.duration, args.trigger, args.avoidance, args.observer, getattr(args, "faults", None))

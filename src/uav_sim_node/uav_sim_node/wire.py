@@ -20,6 +20,7 @@ from std_msgs.msg import Header, UInt64MultiArray
 from visualization_msgs.msg import Marker, MarkerArray
 
 from event_comm import BroadcastReport, Correction
+from event_comm.reports import MAX_PLAUSIBLE_SPEED_MPS
 
 from .frames import quaternion_from_euler, rotation_from_quaternion
 from .plants import Kinematics
@@ -90,23 +91,81 @@ against its corrected reference) and the acceleration-level safety filter (a nei
 corrected reference itself)."""
 
 
-def broadcast_message(report: BroadcastReport, msg: Odometry | None = None) -> Odometry:
+RUN_TOKEN_SLOT = 9
+"""`twist.covariance[9]`: the run's token, a number every writer of the run shares (0: none), so a
+receiver can tell its run's broadcasts from a foreign writer's on the same topic (see
+`broadcast_rejection`); exact as a double below 2^53."""
+SEQUENCE_SLOT = 10
+"""`twist.covariance[10]`: the sender's broadcast number n (1, 2, ...), so a receiver sees a
+sequence going backwards (a duplicate or overtaken message) whatever the transport did."""
+MAX_PLAUSIBLE_DISTANCE_M = 1.0e6
+"""A broadcast position farther than this from the world origin (1000 km) is not one of ours."""
+FUTURE_STAMP_ALLOWANCE_S = 0.5
+"""How far ahead of the receiver's own time a stamp may be: in lockstep never more than one step;
+in real time a neighbour may be ahead by a host stall (up to 0.4 s measured, README)."""
+QUATERNION_NORM_TOLERANCE = 1e-6
+
+
+def broadcast_message(report: BroadcastReport, msg: Odometry | None = None, run_token: int = 0) -> Odometry:
     """The shared state: orientation along the velocity vector (roll unknown to the receiver: 0),
-    and the reference correction in `twist.covariance` (CORRECTION_SLOTS)."""
+    the reference correction in `twist.covariance` (CORRECTION_SLOTS), the run's token and the
+    sequence number after it (RUN_TOKEN_SLOT, SEQUENCE_SLOT)."""
     vx, vy, vz = report.velocity_mps
     yaw = math.atan2(vy, vx)
     pitch = math.atan2(vz, math.hypot(vx, vy))
     msg = odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, msg)
     c = report.correction
     msg.twist.covariance[CORRECTION_SLOTS] = np.concatenate((c.position_m, c.velocity_mps, c.acceleration_mps2))
+    msg.twist.covariance[RUN_TOKEN_SLOT] = float(run_token)
+    msg.twist.covariance[SEQUENCE_SLOT] = float(report.seq)
     return msg
 
 
 def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastReport:
-    """`seq` is the receiver's count of this sender's broadcasts (reliable DDS delivers them in order)."""
+    """`seq`: the sender's broadcast number (`carried_sequence`)."""
     carried = np.array(msg.twist.covariance[CORRECTION_SLOTS], float)
     return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg),
                            Correction(carried[:3], carried[3:6], carried[6:]))
+
+
+def carried_token(msg: Odometry) -> float:
+    return msg.twist.covariance[RUN_TOKEN_SLOT]
+
+
+def carried_sequence(msg: Odometry) -> int:
+    """The sender's broadcast number; 0 when it is not a whole number ≥ 1 (the report's own check rejects it)."""
+    n = msg.twist.covariance[SEQUENCE_SLOT]
+    return int(n) if math.isfinite(n) and n >= 1 and n == int(n) else 0
+
+
+BROADCAST_REJECTIONS = ("sender_mismatch", "non_finite", "foreign", "implausible_speed", "implausible_position",
+                        "implausible_orientation", "future_stamp")
+"""Why a received broadcast is dropped before it becomes a report, checked in this order."""
+
+
+def broadcast_rejection(sender: str, msg: Odometry, now_s: float, run_token: int) -> str | None:
+    """The first reason (BROADCAST_REJECTIONS) for which a broadcast heard on `sender`'s topic must
+    not reach the guidance, None if there is none. `now_s`: the receiver's own time; `run_token`:
+    the run's (0: no token check). The sender must be who the topic says (frames), every number
+    finite, the token the run's, speed and position physically possible, the orientation a unit
+    quaternion (it rotates the velocity back to ENU), the stamp not ahead of the receiver."""
+    if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != f"{sender}/base_link":
+        return "sender_mismatch"
+    p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+    numbers = (p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, *msg.twist.covariance[:SEQUENCE_SLOT + 1])
+    if not all(math.isfinite(x) for x in numbers):
+        return "non_finite"
+    if run_token and carried_token(msg) != float(run_token):
+        return "foreign"
+    if math.sqrt(v.x * v.x + v.y * v.y + v.z * v.z) > MAX_PLAUSIBLE_SPEED_MPS:
+        return "implausible_speed"
+    if math.sqrt(p.x * p.x + p.y * p.y + p.z * p.z) > MAX_PLAUSIBLE_DISTANCE_M:
+        return "implausible_position"
+    if abs(math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) - 1.0) > QUATERNION_NORM_TOLERANCE:
+        return "implausible_orientation"
+    if seconds_of(msg.header.stamp) > now_s + FUTURE_STAMP_ALLOWANCE_S:
+        return "future_stamp"
+    return None
 
 
 def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:

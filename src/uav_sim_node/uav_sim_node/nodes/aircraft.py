@@ -18,8 +18,17 @@ Lockstep: on tick k (once the in-neighbour broadcasts of steps ≤ k−1 are her
 `lockstep.LockstepInbox`) the aircraft steps and acknowledges; a tick past the last step ends it.
 Real time: steps at wall-clock times 1/step_s apart from a common start; broadcasts are used as
 they arrive; deadline misses (a step starting more than one period late) and timer lateness are
-reported in diagnostics. Exit status: 0 after the last step, 1 on a timeout, 2 on invalid input,
-130 when interrupted.
+reported in diagnostics. Exit status: 0 after the last step, 1 on a timeout or when the clock
+declared this aircraft lost (it was frozen or too slow), 2 on invalid input, 130 when interrupted.
+
+Received broadcasts are checked (`OnboardStack.on_broadcast`, `wire.broadcast_rejection`); in
+lockstep a broadcast without the run's token (parameter `run_token`, which the launcher draws for
+each run) is dropped before the lockstep inbox counts it, so a foreign writer on a neighbour's
+topic cannot shift the counts. rclpy 7.1.6 gives no publisher GID per message (its message info
+holds source and reception timestamps and sequence numbers only, and the EventsExecutor fails on
+message-info callbacks), so writers are identified per message by the token; the graph's endpoint
+GIDs are watched as well: every writer on a neighbour's broadcast topic that is not the neighbour's
+own aircraft node counts in the `foreign_writers` of the timing diagnostics.
 """
 from __future__ import annotations
 
@@ -43,11 +52,12 @@ TOPIC_TYPES = {"state": wire.Odometry, "cmd": wire.Vector3Stamped, "diagnostics"
 
 
 class AircraftProcess:
-    def __init__(self, session: NodeSession, scenario: Scenario, aircraft_id: str, mode: str):
+    def __init__(self, session: NodeSession, scenario: Scenario, aircraft_id: str, mode: str, run_token: int = 0):
         self.session, self.scenario, self.id, self.mode = session, scenario, aircraft_id, mode
         node = session.node
         self.swarm = swarm_namespace(node.get_namespace(), aircraft_id)
-        self.stack = OnboardStack(build_agent(scenario, aircraft_id), scenario.final_step)
+        self.stack = OnboardStack(build_agent(scenario, aircraft_id), scenario.final_step, scenario.faults, run_token)
+        self.declared_lost = False
         self.inbox = LockstepInbox(self.stack.agent.neighbours.in_neighbours)
         self.publishers = {leaf: node.create_publisher(msg_type, leaf, SWARM_QOS) for leaf, msg_type in TOPIC_TYPES.items()}
         self.subscriptions = [node.create_subscription(wire.Odometry, topic_in(self.swarm, f"{sender}/broadcast"),
@@ -90,6 +100,9 @@ class AircraftProcess:
     def on_tick(self, msg) -> None:
         k, announced = parse_tick(msg.data, self.scenario.ids)
         self.started = True
+        if self.id in announced.lost:
+            self.declared_lost = self.finished = True
+            return
         if k > self.scenario.final_step:
             self.finished = True
             return
@@ -100,8 +113,9 @@ class AircraftProcess:
         if self.mode == "realtime":
             self.stack.on_broadcast(sender, msg)
             return
-        self.inbox.on_broadcast(sender, msg)
-        self.try_step()
+        if self.stack.of_this_run(sender, msg):
+            self.inbox.on_broadcast(sender, msg)
+            self.try_step()
 
     def try_step(self) -> None:
         if self.pending_tick is None or not self.inbox.ready(self.pending_tick[1]):
@@ -113,8 +127,19 @@ class AircraftProcess:
         self.publish(self.stack.step(k, self.node_clock() if self.stack.diagnostics_due(k) else None))
 
     def node_clock(self) -> dict:
-        """The node's ROS clock: simulated time from /clock with use_sim_time, else the system clock."""
-        return {"node_time_s": self.session.node.get_clock().now().nanoseconds * 1e-9}
+        """The node's ROS clock: simulated time from /clock with use_sim_time, else the system clock;
+        and the writers on the in-neighbours' broadcast topics that are not theirs."""
+        return {"node_time_s": self.session.node.get_clock().now().nanoseconds * 1e-9, "foreign_writers": self.foreign_writers()}
+
+    def foreign_writers(self) -> int:
+        """Writers (by endpoint GID in the ROS graph) on a neighbour's broadcast topic other than
+        the neighbour's aircraft node."""
+        node, count = self.session.node, 0
+        for sender in self.inbox.in_neighbours:
+            own = (topic_in(self.swarm, sender), "aircraft")
+            count += sum((info.node_namespace, info.node_name) != own
+                         for info in node.get_publishers_info_by_topic(topic_in(self.swarm, f"{sender}/broadcast")))
+        return count
 
     def publish(self, outputs) -> None:
         for topic, msg in outputs:
@@ -179,6 +204,8 @@ class AircraftProcess:
             self.session.spin_until(lambda: self.finished)
         else:
             self.run_realtime()
+        if self.declared_lost:
+            raise TimeoutError(f"{self.id}: declared lost by the clock (stopped or too slow) at step {self.stack.agent.next_step}")
         flush(self.publishers.values())
         self.session.logger.info(f"finished: {self.stack.agent.gate.counters.events} broadcasts sent")
 
@@ -188,17 +215,21 @@ def add_aircraft_arguments(parser) -> None:
     parser.add_argument("--id", help="aircraft id, uavK (parameter id)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="parameter mode")
     parser.add_argument("--discovery-timeout", type=float, default=60.0, help="parameter discovery_timeout_s (s)")
+    parser.add_argument("--run-token", type=int, default=0, help="parameter run_token: the number this run's broadcasts carry (0: none)")
 
 
 def run(session: NodeSession, args, scenario: Scenario) -> int:
     aircraft_id = session.parameter("id", args.id or "")
     mode = session.parameter("mode", args.mode)
     timeout_s = session.parameter("discovery_timeout_s", float(args.discovery_timeout))
+    run_token = session.parameter("run_token", int(args.run_token))
     try:
         scenario.spec(aircraft_id)
         if mode not in ("lockstep", "realtime"):
             raise ScenarioError("mode", mode, "lockstep or realtime")
-        process = AircraftProcess(session, scenario, aircraft_id, mode)
+        if not 0 <= run_token < 2**53:
+            raise ScenarioError("run_token", run_token, "an integer in [0, 2^53) (0: none)")
+        process = AircraftProcess(session, scenario, aircraft_id, mode, run_token)
     except (ScenarioError, ValueError) as err:
         session.logger.error(f"invalid input: {err}")
         return EXIT_INVALID

@@ -8,6 +8,11 @@ more than RECORDER_WINDOW_STEPS behind, and a tick past the last step to end the
 `/clock` is absolute, as ROS 2's time source reads it (remap it to run two swarms on one domain).
 It starts when every aircraft and the recorder announced readiness (an ack with step 2^64−1,
 sent once they discovered all their peers), so no message of step 0 meets an unmatched reader.
+
+A dead or frozen aircraft does not stop the run: one that has not acknowledged a step
+`faults.lost_after_s` after its tick is declared lost (logged as a warning, marked in every later
+tick, see `lockstep.py`), and the clock goes on with the others. The lost aircraft and the step
+they missed are in the clock's last log line.
 """
 from __future__ import annotations
 
@@ -15,7 +20,7 @@ import sys
 import time
 
 from .. import wire
-from ..lockstep import tick_data
+from ..lockstep import LostWatch, tick_data
 from ..scenario import add_arguments
 from ..topics import READY_STEP
 from .runtime import SWARM_QOS, NodeSession, flush, node_main
@@ -41,6 +46,7 @@ class LockstepClock:
         self.acked: dict[int, set[str]] = {}
         self.recorded = -1  # the recorder acknowledges steps in order: its latest is enough
         self.current = -1
+        self.watch = LostWatch(scenario.faults.lost_after_s)
         self.subscriptions = [node.create_subscription(wire.UInt64MultiArray, f"{p}/ack", lambda m, p=p: self.on_ack(p, m), SWARM_QOS)
                               for p in self.participants]
 
@@ -51,23 +57,39 @@ class LockstepClock:
             return
         if participant == RECORDER:
             self.recorded = step
-        else:
+        elif participant not in self.watch.lost:  # a lost aircraft's late acks change nothing
             self.acked.setdefault(step, set()).add(participant)
             self.broadcasts_sent[participant] = int(msg.data[1])
+        self.advance()
+
+    def advance(self) -> None:
         while self.may_advance():
             self.acked.pop(self.current, None)
             self.tick(self.current + 1)
+
+    def waiting_for(self) -> list[str]:
+        acked = self.acked.get(self.current, set())
+        return [a for a in self.scenario.ids if a not in acked and a not in self.watch.lost]
 
     def may_advance(self) -> bool:
         k, final = self.current, self.scenario.final_step
         if k > final:
             return False
-        return len(self.acked.get(k, ())) == len(self.scenario.ids) and self.recorded >= k - RECORDER_WINDOW_STEPS
+        return not self.waiting_for() and self.recorded >= k - RECORDER_WINDOW_STEPS
+
+    def check_lost(self) -> None:
+        """Declare lost the aircraft that kept the clock waiting too long, and go on without them."""
+        if 0 <= self.current <= self.scenario.final_step:
+            for a in self.watch.overdue(self.current, self.waiting_for(), time.monotonic()):
+                self.session.logger.warning(f"{a} lost: no acknowledgement of step {self.current} within "
+                                            f"{self.watch.lost_after_s:g} s; going on with the others")
+            self.advance()
 
     def tick(self, k: int) -> None:
         self.current = k
-        self.tick_publisher.publish(wire.UInt64MultiArray(data=tick_data(k, self.scenario.ids, self.broadcasts_sent)))
+        self.tick_publisher.publish(wire.UInt64MultiArray(data=tick_data(k, self.scenario.ids, self.broadcasts_sent, self.watch.lost)))
         self.clock_publisher.publish(wire.clock_message(k * self.scenario.step_s))
+        self.watch.ticked(time.monotonic())
 
     def run(self, discovery_timeout_s: float) -> float:
         """Returns the wall time (s) from tick 0 to the last acknowledgement."""
@@ -78,7 +100,7 @@ class LockstepClock:
             raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'}")
         start = time.perf_counter()
         self.tick(0)
-        self.session.spin_until(lambda: self.current > self.scenario.final_step)
+        self.session.spin_until(lambda: self.check_lost() or self.current > self.scenario.final_step)
         wall = time.perf_counter() - start
         flush([self.tick_publisher, self.clock_publisher])
         return wall
@@ -91,9 +113,11 @@ def add_clock_arguments(parser) -> None:
 
 def run(session: NodeSession, args, scenario) -> int:
     timeout_s = session.parameter("discovery_timeout_s", float(args.discovery_timeout))
-    wall = LockstepClock(session, scenario).run(timeout_s)
+    clock = LockstepClock(session, scenario)
+    wall = clock.run(timeout_s)
     steps = scenario.final_step
-    session.logger.info(f"{steps} steps in {wall:.3f} s ({steps / wall:.1f} steps/s)")
+    lost = ", ".join(f"{a} at step {k}" for a, k in clock.watch.lost.items()) or "none"
+    session.logger.info(f"{steps} steps in {wall:.3f} s ({steps / wall:.1f} steps/s); lost aircraft: {lost}")
     return 0
 
 

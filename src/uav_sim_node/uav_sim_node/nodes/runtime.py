@@ -195,7 +195,7 @@ def scenario_from_parameters(session: NodeSession, args):
     path = session.parameter("scenario", args.scenario or "")
     aircraft = session.parameter("aircraft", args.aircraft or 0)
     duration_s = session.parameter("duration_s", float(args.duration or 0.0))
-    overrides = {key: session.parameter(key, getattr(args, key) or "") or None for key in ("trigger", "avoidance", "observer")}
+    overrides = {key: session.parameter(key, getattr(args, key) or "") or None for key in ("trigger", "avoidance", "observer", "faults")}
     if not path:
         raise ScenarioError("scenario", path, "a scenario YAML file (--scenario FILE or -p scenario:=FILE)")
     return load(path, aircraft or None, duration_s or None, **overrides)

@@ -1,0 +1,199 @@
+"""Fault injection: the `faults:` section of a scenario, and the receiving side's faulty link.
+
+    faults:
+      seed: 7                                    # every message fault follows from it
+      drop: {model: independent, probability: 0.1}
+      #     {model: gilbert_elliott, good_to_bad: 0.05, bad_to_good: 0.3, loss_good: 0.0, loss_bad: 0.8}
+      delay: {fixed_s: 0.05, jitter_s: 0.02}     # fixed + uniform[0, jitter]
+      duplicate: {probability: 0.05}             # a second copy one step after the first
+      reorder: {probability: 0.05, extra_s: 0.1} # held back this much longer, so later ones overtake it
+      kill: [{aircraft: uav3, at_s: 20.0}]       # SIGKILL at simulated time t
+      freeze: [{aircraft: uav2, at_s: 10.0, for_s: 3.0}]   # SIGSTOP, SIGCONT for_s wall seconds later
+      lost_after_s: 5.0                          # the lockstep clock's patience with a silent aircraft
+
+Message faults act where a broadcast is received (`/uavK/broadcast` at each out-neighbour), after
+the receiver numbered it off the wire, so every sender's own count, the lockstep clock's counts and
+the recording stay true: the fault is in what the receiver's guidance gets, not in what was sent.
+They are decided in the per-aircraft step both runners share (`onboard.OnboardStack`), with one
+random stream per (receiver, sender) link seeded from (seed, receiver number, sender number), and
+a fixed number of draws per message whatever is decided, so a link's decisions depend on nothing
+but the seed and that link's messages, in order: a lockstep run over DDS with faults equals the
+in-process run with the same faults.
+
+Delivery is in steps: broadcast j (sampled at t_j) is usable at the first step k ≥ j + 1 with
+t_k ≥ t_j + delay (no delay: step j + 1, the fault-free information pattern). Process faults are
+executed by the launcher (`nodes/faults.py`); the in-process runner emulates a kill by taking no
+step of the killed aircraft from the first t_k ≥ at_s on (a freeze, which stops wall time only,
+changes nothing there).
+"""
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass, field
+from typing import Annotated, Literal, Optional, Union
+
+import numpy as np
+from pydantic import Field
+
+from .config import AIRCRAFT_ID_PATTERN, Config
+
+DRAWS_PER_MESSAGE = 5
+"""drop-chain transition, loss, delay jitter, duplication, reordering: always drawn, all five."""
+
+
+class IndependentDropConfig(Config):
+    model: Literal["independent"]
+    probability: float = Field(ge=0.0, le=1.0, description="each broadcast is lost with this probability, independently")
+
+    @property
+    def mean_loss(self) -> float:
+        return self.probability
+
+
+class GilbertElliottDropConfig(Config):
+    """Bursty loss: a two-state Markov chain per link, stepped once per message (Gilbert 1960,
+    Elliott 1963); losses happen with loss_good in the good state and loss_bad in the bad one."""
+
+    model: Literal["gilbert_elliott"]
+    good_to_bad: float = Field(gt=0.0, le=1.0, description="P(good → bad) per message")
+    bad_to_good: float = Field(gt=0.0, le=1.0, description="P(bad → good) per message (1/mean burst length)")
+    loss_good: float = Field(0.0, ge=0.0, le=1.0, description="loss probability in the good state")
+    loss_bad: float = Field(1.0, ge=0.0, le=1.0, description="loss probability in the bad state")
+
+    @property
+    def mean_loss(self) -> float:
+        """Stationary loss rate: π_bad = g→b / (g→b + b→g)."""
+        bad = self.good_to_bad / (self.good_to_bad + self.bad_to_good)
+        return bad * self.loss_bad + (1.0 - bad) * self.loss_good
+
+
+DropConfig = Annotated[Union[IndependentDropConfig, GilbertElliottDropConfig], Field(discriminator="model")]
+
+
+class DelayConfig(Config):
+    fixed_s: float = Field(0.0, ge=0.0, description="every broadcast arrives this much later (s)")
+    jitter_s: float = Field(0.0, ge=0.0, description="plus a uniform random delay in [0, jitter_s] (s)")
+
+
+class ProbabilityConfig(Config):
+    probability: float = Field(ge=0.0, le=1.0, description="per broadcast")
+
+
+class ReorderConfig(Config):
+    probability: float = Field(ge=0.0, le=1.0, description="per broadcast: held back, so that later ones overtake it")
+    extra_s: float = Field(gt=0.0, description="how much longer a held-back broadcast takes (s)")
+
+
+class KillConfig(Config):
+    aircraft: str = Field(pattern=AIRCRAFT_ID_PATTERN, description="the aircraft whose process gets SIGKILL")
+    at_s: float = Field(ge=0.0, description="at this simulated time (s)")
+
+
+class FreezeConfig(Config):
+    aircraft: str = Field(pattern=AIRCRAFT_ID_PATTERN, description="the aircraft whose process gets SIGSTOP")
+    at_s: float = Field(ge=0.0, description="at this simulated time (s)")
+    for_s: float = Field(gt=0.0, description="SIGCONT this many wall-clock seconds later (s)")
+
+
+class FaultsConfig(Config):
+    seed: int = Field(0, ge=0, description="seed of every message fault (one stream per receiver-sender link)")
+    drop: Optional[DropConfig] = Field(None, description="lost broadcasts: independent or Gilbert-Elliott bursts")
+    delay: DelayConfig = Field(DelayConfig(), description="late broadcasts")
+    duplicate: Optional[ProbabilityConfig] = Field(None, description="broadcasts delivered twice")
+    reorder: Optional[ReorderConfig] = Field(None, description="broadcasts overtaken by later ones")
+    kill: list[KillConfig] = Field([], description="aircraft processes killed (SIGKILL) during the run")
+    freeze: list[FreezeConfig] = Field([], description="aircraft processes stopped (SIGSTOP) and continued (SIGCONT)")
+    lost_after_s: float = Field(5.0, gt=0.0, description="lockstep: an aircraft that has not acknowledged a step this long "
+                                                         "(wall s) after the others is declared lost and the run goes on")
+
+    @property
+    def message_faults(self) -> bool:
+        return (self.drop is not None or self.delay.fixed_s > 0.0 or self.delay.jitter_s > 0.0
+                or self.duplicate is not None or self.reorder is not None)
+
+    def killed_at_s(self, aircraft_id: str) -> Optional[float]:
+        times = [k.at_s for k in self.kill if k.aircraft == aircraft_id]
+        return min(times) if times else None
+
+
+NO_FAULTS = FaultsConfig()
+
+
+# ----------------------------------------------------------------------------- the faulty link
+
+def link_rng(seed: int, receiver_index: int, sender_index: int) -> np.random.Generator:
+    """The random stream of one link, independent of every other (numpy SeedSequence spawning keys)."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, receiver_index, sender_index])))
+
+
+@dataclass
+class LinkFaults:
+    """What happens to the broadcasts of one sender at one receiver: `delivery_steps(j)` gives
+    the steps at which broadcast j (sent at step j) is handed over: none (lost), one, or two
+    (duplicated)."""
+
+    config: FaultsConfig
+    step_s: float
+    rng: np.random.Generator
+    bad_state: bool = False
+
+    def delivery_steps(self, sent_step: int) -> list[int]:
+        transition, loss, jitter, duplicate, reorder = self.rng.random(DRAWS_PER_MESSAGE)
+        if self._lost(transition, loss):
+            return []
+        c = self.config
+        delay_s = c.delay.fixed_s + c.delay.jitter_s * jitter
+        if c.reorder is not None and reorder < c.reorder.probability:
+            delay_s += c.reorder.extra_s
+        first = sent_step + self._steps_of(delay_s)
+        if c.duplicate is not None and duplicate < c.duplicate.probability:
+            return [first, first + 1]
+        return [first]
+
+    def _steps_of(self, delay_s: float) -> int:
+        """Steps from sending to use: at least one, and t_k ≥ t_j + delay (a nanosecond of slack for round-off)."""
+        return max(1, math.ceil(delay_s / self.step_s - 1e-9))
+
+    def _lost(self, transition: float, loss: float) -> bool:
+        drop = self.config.drop
+        if drop is None:
+            return False
+        if isinstance(drop, IndependentDropConfig):
+            return loss < drop.probability
+        self.bad_state = transition >= drop.bad_to_good if self.bad_state else transition < drop.good_to_bad
+        return loss < (drop.loss_bad if self.bad_state else drop.loss_good)
+
+
+@dataclass
+class FaultyDelivery:
+    """The receiver's queue of broadcasts on their way: `push` what arrived (sent at step j),
+    `due(k)` what step k may use, in the order of (delivery step, arrival)."""
+
+    links: dict[str, LinkFaults]
+    step_s: float
+    queue: list = field(default_factory=list)
+    arrivals: int = 0
+    dropped: int = 0
+    duplicated: int = 0
+    delayed: int = 0
+
+    @classmethod
+    def for_receiver(cls, config: FaultsConfig, step_s: float, receiver_index: int, senders: dict[str, int]) -> FaultyDelivery:
+        """`senders`: in-neighbour id → its aircraft number."""
+        return cls({s: LinkFaults(config, step_s, link_rng(config.seed, receiver_index, i)) for s, i in senders.items()}, step_s)
+
+    def push(self, sender: str, sent_step: int, item) -> None:
+        steps = self.links[sender].delivery_steps(sent_step)
+        self.dropped += not steps
+        self.duplicated += len(steps) > 1
+        self.delayed += bool(steps) and steps[0] > sent_step + 1
+        for step in steps:
+            heapq.heappush(self.queue, (step, self.arrivals, item))
+            self.arrivals += 1
+
+    def due(self, k: int) -> list:
+        out = []
+        while self.queue and self.queue[0][0] <= k:
+            out.append(heapq.heappop(self.queue)[2])
+        return out
