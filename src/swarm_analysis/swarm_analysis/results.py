@@ -21,6 +21,7 @@ from .reader import Recording, read_recording, track_arrays
 
 INFRASTRUCTURE_TOPICS = ("/lockstep/tick", "/swarm/start")
 REJECTION_KEYS = ("rejected_unknown_sender", "rejected_invalid", "rejected_stale")
+"""The neighbour table's reasons; the message checks add `rejected_<reason>` of uav_sim_node.wire's BROADCAST_REJECTIONS."""
 TIMING_KEYS = ("lateness_p50_s", "lateness_p99_s", "max_lateness_s", "cpu_s")
 
 
@@ -179,7 +180,7 @@ def aircraft_stats(recording: Recording, aircraft: str, path: Optional[FlownPath
     return AircraftStats(
         broadcasts=recorded, broadcasts_sent=sent, broadcasts_lost=None if sent is None else sent - recorded,
         broadcast_rate_hz=recorded / recording.scenario.duration_s, inter_event_min_s=iet_min, inter_event_median_s=iet_median,
-        states=recording.counts.get(f"/{aircraft}/state", 0), rejected=sum(int(comm.get(k, 0)) for k in REJECTION_KEYS),
+        states=recording.counts.get(f"/{aircraft}/state", 0), rejected=sum(int(v) for k, v in comm.items() if k.startswith("rejected_")),
         deadline_misses=_int(timing.get("deadline_misses")), **{k: _float(timing.get(k)) for k in TIMING_KEYS},
         tracking_rms_m=rms, tracking_final_m=final,
         **{k: v for k, v in dataclasses.asdict(avoided).items() if k != "inside_obstacle_minimum"},

@@ -111,6 +111,8 @@ def _descend(annotation: Any, element: Any) -> tuple[Any, bool]:
                 return member, True
         annotation = members[0] if len(members) == 1 else annotation
         annotation = _unwrap(annotation)
+        if len(members) == 1 and typing.get_origin(annotation) is typing.Union:
+            return _descend(annotation, element)  # an optional tagged union: its tags are one level down
     if isinstance(annotation, type) and issubclass(annotation, BaseModel):
         fields = annotation.model_fields
         field = fields.get(element) or next((f for f in fields.values() if f.alias == element), None)
@@ -130,8 +132,8 @@ def _unwrap(annotation: Any) -> Any:
 
 
 def _tags_of(model: type[BaseModel]) -> tuple:
-    """The values of the model's discriminator (`type` or `kind`) that select it in a tagged union."""
-    for name in ("type", "kind"):
+    """The values of the model's discriminator (`type`, `kind` or `model`) that select it in a tagged union."""
+    for name in ("type", "kind", "model"):
         field = model.model_fields.get(name)
         if field is not None and typing.get_origin(field.annotation) is typing.Literal:
             return typing.get_args(field.annotation)

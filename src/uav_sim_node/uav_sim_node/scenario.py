@@ -214,7 +214,7 @@ def _fault_overrides(section, overrides: str) -> dict:
     """The file's `faults:` with `--faults` applied: `a.b=value` sets key b of mapping a (values
     in YAML: numbers, `[...]` lists); `a=none` removes key a."""
     merged = dict(section) if isinstance(section, dict) else {}
-    for item in overrides.split(","):
+    for item in _top_level_items(overrides):
         key, sep, text = item.partition("=")
         path = [k.strip() for k in key.split(".")]
         if not sep or not all(path):
@@ -233,6 +233,17 @@ def _fault_overrides(section, overrides: str) -> dict:
         else:
             node[path[-1]] = value
     return merged
+
+
+def _top_level_items(text: str) -> list[str]:
+    """`text` split at the commas outside brackets and braces (YAML flow values keep theirs)."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(text):
+        depth += (ch in "[{") - (ch in "]}")
+        if ch == "," and depth == 0:
+            items.append(text[start:i])
+            start = i + 1
+    return items + [text[start:]]
 
 
 def _check_faults(faults: FaultsConfig, ids: tuple[str, ...], duration_s: float) -> None:
