@@ -34,6 +34,8 @@ CHANGED_SINCE = {"paper001_formation"}
 UNCHANGED = sorted(set(GOLDEN) - CHANGED_SINCE)
 LATER_FIELDS = {"drag_model_error": 0.0, "sampled_errors": False, "sample_steps": 1, "watch": "estimate", "disturbance_term": "none"}
 """Fields added after the reference was written, with the defaults that keep the old numbers."""
+LATER_SLOTS = (wire.RUN_TOKEN_SLOT, wire.SEQUENCE_SLOT)
+"""Broadcast slots filled since the reference was written (run token, sequence number; zero in it)."""
 
 
 def plain(value):
@@ -112,6 +114,8 @@ def message_numbers(type_name: str, data: bytes) -> tuple[tuple, tuple]:
     msg = wire.deserialize_message(data, wire.message_class(type_name))
     if type_name == "nav_msgs/msg/Odometry":
         p, q, v, w = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear, msg.twist.twist.angular
+        for slot in LATER_SLOTS:
+            msg.twist.covariance[slot] = 0.0
         return ((msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id, msg.child_frame_id),
                 (p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, w.x, w.y, w.z, *msg.pose.covariance, *msg.twist.covariance))
     return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id), (msg.vector.x, msg.vector.y, msg.vector.z)

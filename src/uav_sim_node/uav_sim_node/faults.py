@@ -43,7 +43,7 @@ DRAWS_PER_MESSAGE = 5
 
 
 class IndependentDropConfig(Config):
-    model: Literal["independent"]
+    model: Literal["independent"] = Field(description="independent losses")
     probability: float = Field(ge=0.0, le=1.0, description="each broadcast is lost with this probability, independently")
 
     @property
@@ -55,7 +55,7 @@ class GilbertElliottDropConfig(Config):
     """Bursty loss: a two-state Markov chain per link, stepped once per message (Gilbert 1960,
     Elliott 1963); losses happen with loss_good in the good state and loss_bad in the bad one."""
 
-    model: Literal["gilbert_elliott"]
+    model: Literal["gilbert_elliott"] = Field(description="bursty losses, a two-state chain")
     good_to_bad: float = Field(gt=0.0, le=1.0, description="P(good → bad) per message")
     bad_to_good: float = Field(gt=0.0, le=1.0, description="P(bad → good) per message (1/mean burst length)")
     loss_good: float = Field(0.0, ge=0.0, le=1.0, description="loss probability in the good state")
