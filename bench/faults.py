@@ -90,6 +90,9 @@ def faults_override(row: str, kill_s: float, killed: str) -> str:
 
 
 KILLED = "uav3"
+LAG_FROM_S = {"paper001 4": 20.0}
+"""From when the lag behind the corrected reference is measured: paper 001's aircraft start off
+their slots and converge during the first formation change (the envelope's e is claimed after it)."""
 
 
 # ----------------------------------------------------------------------------- measurements
@@ -100,10 +103,11 @@ class Measure:
     no longer moves it), tracking error against p_d and lag against p_ref of the aircraft alive at
     each step, and the longest interval between an aircraft's broadcasts."""
 
-    def __init__(self, scenario):
+    def __init__(self, scenario, lag_from_s: float = 0.0):
         from swarm_analysis.crossings import Approaches
 
         self.scenario = scenario
+        self.lag_from_s = lag_from_s
         self.approaches = Approaches(scenario)
         self.squared_errors: list[float] = []
         self.max_error_m = 0.0
@@ -134,7 +138,7 @@ class Measure:
             self.squared_errors.append(error * error)
             self.max_error_m = max(self.max_error_m, error)
             reference = getattr(agent.guidance, "last_reference", None)
-            if reference is not None and agent.id in self.previous_positions:
+            if reference is not None and agent.id in self.previous_positions and t - self.scenario.step_s >= self.lag_from_s:
                 self.max_lag_m = max(self.max_lag_m, float(np.linalg.norm(self.previous_positions[agent.id] - reference.position_m)))
             self.previous_positions[agent.id] = p.copy()
 
@@ -149,7 +153,7 @@ def inprocess_row(args) -> dict:
 
     scenario = resolve(text, avoidance=method, faults=faults_override(row, kill_s, KILLED))
     swarm = InProcessSwarm(scenario)
-    measure = Measure(scenario)
+    measure = Measure(scenario, LAG_FROM_S.get(name, 0.0))
     wall_s = swarm.run([measure])
     return {"scenario": name, "method": method, "faults": row, "runner": "in-process", **summarise(scenario, swarm, measure),
             "wall_s": wall_s}
@@ -203,13 +207,16 @@ def dds_row(name: str, method: str, row: str, text: str, kill_s: float) -> dict:
     survivors = [a for a in stats.aircraft if not (row == "kill" and a == KILLED)]
     clean = all("finished:" in (logs / f"{a}.log").read_text() for a in survivors) and result.returncode == 0
     clock_log = (logs / "clock.log").read_text()
-    recorded = sum(stats.aircraft[a].broadcasts for a in stats.aircraft)
-    sent = sum(stats.aircraft[a].broadcasts_sent or 0 for a in stats.aircraft)
+    # a killed aircraft's own count is its last diagnostics' (every 1 s): compared for the survivors
+    recorded = sum(stats.aircraft[a].broadcasts for a in survivors)
+    sent = sum(stats.aircraft[a].broadcasts_sent or 0 for a in survivors)
+    samples = {a: s.states for a, s in stats.aircraft.items()}
+    pooled = math.sqrt(sum(samples[a] * (s.tracking_rms_m or 0.0) ** 2 for a, s in stats.aircraft.items()) / sum(samples.values()))
     return {"scenario": name, "method": method, "faults": row, "runner": "lockstep DDS", "collisions": stats.collisions,
             "min_separation_m": stats.min_separation_m, "broadcasts_sent": sent, "broadcasts_recorded": recorded,
+            "killed_broadcasts_recorded": None if row != "kill" else stats.aircraft[KILLED].broadcasts,
             "clean_exits": clean, "launcher_exit": result.returncode, "declared_lost": "lost: no acknowledgement" in clock_log,
-            "tracking_rms_m": max((s.tracking_rms_m or 0.0) for a, s in stats.aircraft.items() if a in survivors),
-            "run_dir": str(run), "wall_s": wall_s}
+            "tracking_rms_m": pooled, "run_dir": str(run), "wall_s": wall_s}
 
 
 # ----------------------------------------------------------------------------- the claim
@@ -318,6 +325,10 @@ def main(quick: bool) -> None:
     RESULTS.write_text(json.dumps({"stale_after_s": STALE_AFTER_S, "seed": SEED, "killed": KILLED, "wall_s": time.perf_counter() - start,
                                    "rows": rows + dds, "cone_claims": claims}, indent=1))
     for name, c in claims.items():
+        if c["slack_m"] == 0.0:
+            print(f"{name}: no claim: the measured lag behind the corrected reference, {c['measured_lag_m']:.2f} m, exceeds "
+                  f"the lag allowance e = {c['lag_allowance_m']:g} m (the envelope's premise fails before any fault)")
+            continue
         print(f"{name}: cone_cbf holds for ≤ {c['max_consecutive_losses']} consecutive losses per link "
               f"(p ≤ {c['max_independent_loss']:.2f} independent), delays ≤ {1000 * c['max_delay_s']:.0f} ms "
               f"(slack {c['slack_m']:.2f} m, {c['per_lost_broadcast_m']:.3f} m per lost broadcast, Δa {c['delta_acceleration_mps2']:.0f} m/s²)")

@@ -31,12 +31,14 @@ def aircraft_topics(aircraft_id: str) -> tuple[Topic, ...]:
               "kinematic x = course command (rad from north), y = airspeed command (m/s), z = altitude command (m)"),
         Topic(f"{ns}/broadcast", "nav_msgs/msg/Odometry", "event gate", "out-neighbours, recorder",
               "shared state, sent only when the trigger fires; the n-th message of a sender is its broadcast n; "
-              "orientation points along the velocity (roll 0), twist = velocity in that frame"),
+              "orientation points along the velocity (roll 0), twist = velocity in that frame; twist.covariance[0:9] = the "
+              "reference correction, [9] = the run token, [10] = n"),
         Topic(f"{ns}/ack", "std_msgs/msg/UInt64MultiArray", "aircraft", "clock (lockstep), recorder (real time)",
               "lockstep acknowledgement: data = [step k, broadcasts sent so far]; data = [2^64-1, 0] announces readiness "
               "(to the recorder in real-time mode); not recorded (the next tick carries its count)"),
         Topic(f"{ns}/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "aircraft", "recorder",
-              "every 1 s of simulated time and at the end: status uavK/event_comm (trigger counters and state, rejected messages), "
+              "every 1 s of simulated time and at the end: status uavK/event_comm (trigger counters and state, rejected messages "
+              "by reason, stale neighbours, fault counters), "
               "uavK/timing (step, deadline misses, lateness, CPU) and, with the paper-001 guidance, uavK/guidance "
               "(safety-filter calls, pass-throughs, QP solves and fallbacks, last outcome, barrier h, disturbance estimate)"),
     )
