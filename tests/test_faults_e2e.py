@@ -137,3 +137,18 @@ def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, 
     assert max(seen) == 1 and seen[-1] == 0
     distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "20", "--trigger", "periodic"))
     assert_equal_runs(distributed, local, [t for t in local if not t.endswith("/broadcast")])
+
+
+def test_a_short_freeze_pauses_the_lockstep_run_and_changes_nothing(tmp_path, processes, dds_env):
+    """SIGSTOP for 1.5 s, under the clock's patience (5 s): the clock waits, and the run is the
+    fault-free in-process run to 1e-9."""
+    result = run_swarm(processes, dds_env, tmp_path / "ls", "--scenario", DEFAULT_SCENARIO, "--mode", "lockstep", "--duration", "6",
+                       "--faults", "freeze=[{aircraft: uav2, at_s: 2.0, for_s: 1.5}]", timeout=240)
+    assert result.returncode == 0, result.stderr + result.stdout
+    run = only_run_dir(tmp_path / "ls")
+    log = (run / "logs" / "faults.log").read_text()
+    assert "SIGSTOP to uav2" in log and "SIGCONT to uav2" in log
+    assert "lost aircraft: none" in (run / "logs" / "clock.log").read_text()
+    distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "6"))
+    assert sorted(distributed) == sorted(local)
+    assert_equal_runs(distributed, local, local)
