@@ -10,7 +10,6 @@ of these stay valid and run), an unknown key added, a list shortened or extended
 from __future__ import annotations
 
 import copy
-import math
 
 import numpy as np
 import pytest
@@ -92,8 +91,7 @@ def check(text: str) -> str:
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(doc=values)
 def test_random_documents_are_rejected_by_key(doc):
-    text = yaml.safe_dump(doc, allow_unicode=True) if not (isinstance(doc, float) and math.isnan(doc)) else ".nan"
-    assert check(text) == "rejected"  # no random document is a whole scenario
+    assert check(yaml.safe_dump(doc, allow_unicode=True)) == "rejected"  # no random document is a whole scenario
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

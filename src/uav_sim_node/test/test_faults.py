@@ -12,15 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from event_comm import NeighbourTable
+from event_comm import BroadcastReport, Correction, NeighbourEstimate, NeighbourTable
 from uav_sim_node import wire
 from uav_sim_node.agent import build_agent
 from uav_sim_node.faults import FaultsConfig, FaultyDelivery, LinkFaults, link_rng
 from uav_sim_node.onboard import OnboardStack
 from uav_sim_node.runner import InProcessSwarm
 from uav_sim_node.scenario import ScenarioError, load
-from uav_sim_node.plants import Kinematics
-from event_comm import BroadcastReport, Correction
 
 REPO = Path(__file__).resolve().parents[3]
 DEFAULT = REPO / "ros_ws" / "config" / "default.yaml"
@@ -175,7 +173,6 @@ def test_stale_neighbour_uncertainty_grows_at_its_speed_and_recovers():
 
 def test_stale_neighbour_grows_the_filter_sphere():
     """The paper-001 guidance keeps a stale neighbour's sphere bigger by the uncertainty radius."""
-    from event_comm import NeighbourEstimate
     scenario = load(REPO / "ros_ws" / "config" / "paper001_formation.yaml", duration_s=1.0)
     guidance = build_agent(scenario, "uav2").guidance
     fresh = NeighbourEstimate("uav1", np.zeros(3), np.zeros(3), 0.0, Correction.none())
