@@ -71,6 +71,8 @@ def cmd_describe(args) -> int:
         scenario.plan
     print(f"name={scenario.name}\nduration_s={scenario.duration_s!r}\naircraft={' '.join(scenario.ids)}\n"
           f"planner={str(scenario.flies_routes).lower()}")
+    process_faults = scenario.faults.kill or scenario.faults.freeze
+    print(f"process_faults={'yes' if process_faults else 'no'}\nkilled={' '.join(sorted({k.aircraft for k in scenario.faults.kill}))}")
     return 0
 
 

@@ -91,7 +91,8 @@ def build_agent(scenario: Scenario, aircraft_id: str, route_poses: Optional[np.n
     in_neighbours = [s for s, _ in comm.in_edges[aircraft_id]]
     own_estimate = _estimator(scenario, spec.id)
     gate = BroadcastGate(aircraft_id, comm.trigger.build(scenario.step_s, own_estimate))
-    neighbours = NeighbourTable(in_neighbours, {s: _estimator(scenario, s) for s in in_neighbours})
+    neighbours = NeighbourTable(in_neighbours, {s: _estimator(scenario, s) for s in in_neighbours},
+                                comm.stale.after_s, _stale_growth_mps(scenario))
     return AircraftAgent(aircraft_id, plant, state, guidance, gate, neighbours, scenario.step_s)
 
 
@@ -102,6 +103,18 @@ def guidance_builder(guidance):
     if isinstance(guidance, CircularFormationConfig):
         return build_circular_formation
     return build_reference_tracker
+
+
+def _stale_growth_mps(scenario: Scenario) -> float:
+    """How fast a silent neighbour's uncertainty radius grows (m/s): the scenario's
+    `communication.stale.uncertainty_growth_mps`, else the formation's speed (planned routes: the
+    fastest planned airspeed)."""
+    growth = scenario.communication.stale.uncertainty_growth_mps
+    if growth:
+        return growth
+    if scenario.planner is not None:
+        return max(task.airspeed_mps for task in scenario.planner.aircraft.values())
+    return scenario.formation.speed_mps
 
 
 def _estimator(scenario: Scenario, aircraft_id: str):
