@@ -24,7 +24,7 @@ import pytest
 from conftest import BIN, DEFAULT_SCENARIO, by_topic, only_run_dir, recorded_swarm_run, run_swarm
 from uav_sim_node import wire
 from uav_sim_node.lockstep import parse_tick
-from uav_sim_node.recording import read_raw
+from uav_sim_node.recording import read_metadata, read_raw
 from uav_sim_node.scenario import load
 
 pytestmark = pytest.mark.dds
@@ -111,7 +111,8 @@ def test_a_killed_aircraft_is_declared_lost_and_the_others_finish(tmp_path, proc
 
 def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, dds_env):
     launcher = processes.start(["bash", HERE.parent / "ros_ws" / "launch" / "swarm.sh", "--scenario", DEFAULT_SCENARIO, "--mode", "lockstep",
-                                "--duration", "20", "--trigger", "periodic", "--out", tmp_path / "ls"],
+                                "--duration", "20", "--trigger", "periodic", "--out", tmp_path / "ls",
+                                "--foreign", "warn"],  # the intruder is a foreign node on purpose: the preflight would refuse the domain
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # uav1's out-neighbours (ring of two in-neighbours: uav2, uav3) and the recorder
     intruder = processes.start([sys.executable, HERE / "foreign_writer.py", "--sender", "uav1", "--subscribers", "3", "--copies", "3",
@@ -135,8 +136,10 @@ def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, 
     # the ROS graph shows the intruder's writer while it lingers; gone at the end
     seen = [int(s["foreign_writers"]) for s in statuses(run, "/timing")["uav2"]]
     assert max(seen) == 1 and seen[-1] == 0
+    # the recorder keeps the run's own broadcasts only: the recording is the in-process run's, broadcasts included
+    assert int(read_metadata(run)["uavswarm.result"]["foreign_broadcasts"]) == sum(expected.values())
     distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "20", "--trigger", "periodic"))
-    assert_equal_runs(distributed, local, [t for t in local if not t.endswith("/broadcast")])
+    assert_equal_runs(distributed, local, list(local))
 
 
 def test_a_short_freeze_pauses_the_lockstep_run_and_changes_nothing(tmp_path, processes, dds_env):

@@ -186,9 +186,9 @@ trap on_signal INT TERM
 recorder_nice=0
 [ "$mode" = lockstep ] && recorder_nice=10
 if [ ${#progress[@]} -gt 0 ]; then
-  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${progress[@]}" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
+  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" --run-token "$run_token" "${progress[@]}" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
 else
-  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" >"$run_dir/logs/recorder.log" 2>&1 &
+  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" --run-token "$run_token" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" >"$run_dir/logs/recorder.log" 2>&1 &
 fi
 recorder_pid=$!
 pids+=("$recorder_pid") role_of[$recorder_pid]=recorder

@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 from .. import wire
+from ..codec import CodecError, decode_odometry
 from ..lockstep import RecorderLedger, parse_tick
 from ..onboard import DIAGNOSTICS_PERIOD_S
 from ..recording import RecordingError, RunWriter
@@ -81,8 +82,9 @@ def resolved_names(node, logical: dict[str, str]) -> dict[str, str]:
 
 
 class Recorder:
-    def __init__(self, session: NodeSession, scenario, mode: str, run_dir: Path, progress: Progress):
+    def __init__(self, session: NodeSession, scenario, mode: str, run_dir: Path, progress: Progress, run_token: int = 0):
         self.session, self.scenario, self.mode = session, scenario, mode
+        self.run_token, self.foreign_broadcasts = run_token, 0
         node = session.node
         types = run_topics(scenario)
         self.names = resolved_names(node, types)
@@ -130,6 +132,9 @@ class Recorder:
             self.wall_first, self.cpu_start = now, time.process_time()  # discovery (the latched routes come with it) is not recording
         if not topic.endswith("/diagnostics"):
             self.wall_last = now  # real-time aircraft send their last diagnostics after a linger
+        if self.run_token and topic.endswith("/broadcast") and not self.of_this_run(data):
+            self.foreign_broadcasts += 1  # neither recorded nor counted: a foreign writer may not shift the ledger
+            return
         if self.mode == "realtime":
             self.write(topic, time.time_ns(), data)
             if topic.endswith("/diagnostics"):
@@ -141,6 +146,13 @@ class Recorder:
             self.write(topic, 0 if topic in self.latched else cdr_stamp_ns(data), data)
             self.ledger.on_message(topic)
         self.acknowledge()
+
+    def of_this_run(self, data: bytes) -> bool:
+        """Whether a broadcast carries the run's token (`wire.RUN_TOKEN_SLOT`), as every aircraft's do."""
+        try:
+            return decode_odometry(data).twist_covariance.flat[wire.RUN_TOKEN_SLOT] == self.run_token  # row-major 6×6
+        except CodecError:
+            return False
 
     def on_tick(self, data: bytes) -> None:
         """Tick k is recorded, with the /clock message of t_k that use_sim_time readers expect;
@@ -230,6 +242,7 @@ class Recorder:
         wall = (self.wall_last - self.wall_first) if self.wall_first is not None else 0.0
         self.writer.add_facts("uavswarm.result", {"wall_time_s": repr(wall), "end": end, "interrupted": str(end != COMPLETED).lower(),
                                                    "simulated_s": repr(self.sim_s),
+                                                   "foreign_broadcasts": str(self.foreign_broadcasts),
                                                    "recorder_cpu_s": repr(time.process_time() - self.cpu_start),
                                                    "real_time_factor": repr(self.sim_s / wall) if wall > 0 else "nan"})
         self.progress.close()
@@ -242,6 +255,7 @@ def add_recorder_arguments(parser) -> None:
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="parameter mode")
     parser.add_argument("--progress", action="store_true", help="show simulated time and real-time factor on stderr")
     parser.add_argument("--discovery-timeout", type=float, default=60.0, help="parameter discovery_timeout_s (s)")
+    parser.add_argument("--run-token", type=int, default=0, help="parameter run_token: broadcasts without it are not the run's (0: record all)")
 
 
 EXIT_OF_END = {COMPLETED: 0, "timeout": EXIT_FAILED}
@@ -251,11 +265,12 @@ def run(session: NodeSession, args, scenario) -> int:
     out = session.parameter("out", args.out or "")
     mode = session.parameter("mode", args.mode)
     timeout_s = session.parameter("discovery_timeout_s", float(args.discovery_timeout))
+    run_token = session.parameter("run_token", int(args.run_token))
     if not out or mode not in ("lockstep", "realtime"):
         session.logger.error(f"invalid input: out = {out!r}, mode = {mode!r}: expected a run directory and lockstep or realtime")
         return EXIT_INVALID
     try:
-        recorder = Recorder(session, scenario, mode, Path(out), Progress(scenario.duration_s, args.progress))
+        recorder = Recorder(session, scenario, mode, Path(out), Progress(scenario.duration_s, args.progress), run_token)
     except RecordingError as err:
         session.logger.error(str(err))
         return EXIT_INVALID
