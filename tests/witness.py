@@ -7,9 +7,10 @@ Line kinds: {"wall_s": ..., "tick": k} and {"wall_s": ..., "ack": "uavK", "step"
 An ack of step k says what its sender sent up to step k: k + 1 states and commands and
 n broadcasts (`lockstep.py`); so the witness knows what was sent without the recorder's word,
 and its tick times show when the lockstep stalled. It runs until SIGINT/SIGTERM (exit 0) or it has
-heard every aircraft's ack of the last step (the end tick alone is not enough: DDS does not order
-messages of different writers, so it may overtake an ack), and takes no part in the protocol: the
-clock counts only its own acknowledgers.
+heard every aircraft's ack of the last step and the end tick (k = K + 1; either alone is not
+enough: DDS does not order messages of different writers, so the end tick may overtake an ack, and
+the clock sends it only after the last acks), and takes no part in the protocol: the clock counts
+only its own acknowledgers.
 """
 from __future__ import annotations
 
@@ -32,9 +33,12 @@ def run(session, args, scenario) -> int:
     heard: list[dict] = []
     final = scenario.final_step
     finished: set[str] = set()
+    ended = []
 
     def on_tick(msg) -> None:
         heard.append({"wall_s": time.time(), "tick": int(msg.data[0])})
+        if msg.data[0] > final:
+            ended.append(True)
 
     def on_ack(aircraft: str, msg) -> None:
         if msg.data[0] == final:
@@ -47,7 +51,7 @@ def run(session, args, scenario) -> int:
     subscriptions += [node.create_subscription(wire.UInt64MultiArray, f"{a}/ack", lambda m, a=a: on_ack(a, m), SWARM_QOS)
                       for a in scenario.ids]
     try:
-        session.spin_until(lambda: len(finished) == len(scenario.ids))
+        session.spin_until(lambda: len(finished) == len(scenario.ids) and ended)
     except Interrupted:
         pass
     with open(args.out, "w") as out:
