@@ -11,7 +11,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
-    install_requires=["numpy", "mcap", "mcap-ros2-support", "matplotlib", "uav_sim_node"],
+    install_requires=["numpy", "mcap", "mcap-ros2-support", "matplotlib", "uav_sim_node", "dask", "distributed"],
     python_requires=">=3.10",
     zip_safe=True,
     entry_points={"console_scripts": ["uavswarm = swarm_analysis.cli:main"]},

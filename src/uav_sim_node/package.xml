@@ -19,6 +19,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>foxglove-sdk</exec_depend>  <!-- pip (PyPI foxglove-sdk): no rosdep key -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

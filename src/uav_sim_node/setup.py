@@ -12,12 +12,14 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
-    install_requires=["numpy", "pydantic>=2", "pyyaml", "mcap", "mcap-ros2-support", "formation_guidance", "event_comm", "collision_avoidance"],
+    install_requires=["numpy", "pydantic>=2", "pyyaml", "mcap", "mcap-ros2-support", "formation_guidance", "event_comm", "collision_avoidance",
+                      "foxglove-sdk"],
     python_requires=">=3.10",
     zip_safe=True,
     entry_points={"console_scripts": [
         "uavswarm-aircraft = uav_sim_node.nodes.aircraft:main",
         "uavswarm-clock = uav_sim_node.nodes.clock:main",
         "uavswarm-recorder = uav_sim_node.nodes.recorder:main",
+        "uavswarm-foxglove = uav_sim_node.nodes.foxglove_bridge:main",
     ]},
 )
