@@ -2,6 +2,8 @@
 
     uavswarm validate FILE [--aircraft N] [--duration S]     exit 0 valid, 2 invalid (message names the key)
     uavswarm sim --scenario FILE [--aircraft N] [--duration S] [--out DIR]   in-process runner
+    uavswarm sweep --scenario FILE (--seeds N | --grid KEY=V1,V2,... ...) [--executor local|dask://HOST:PORT] [--workers K] --out DIR
+                                                             many in-process cases in parallel, one table (exit 1: a case failed)
     uavswarm stats RUN [--json]                              numbers out of a recording
     uavswarm compare RUN RUN ... [--json] [--plots DIR]      several runs as one table (+ trigger, trajectory, tracking plots)
     uavswarm observers --scenario FILE [--duration S] [--plots DIR] [--json]   FWNN vs plain-NN observer errors (Fig. 10)
@@ -81,6 +83,12 @@ def cmd_sim(args) -> int:
     print(f"recording: {run_dir}")
     print(format_stats(run_stats(run_dir)))
     return 0
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import cmd_sweep as sweep_main
+
+    return sweep_main(args)
 
 
 def cmd_stats(args) -> int:
@@ -164,6 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="runs")
     p.add_argument("--name", help="run directory name (default: scenario_mode_time)")
     p.set_defaults(func=cmd_sim)
+    p = sub.add_parser("sweep", help="run many in-process cases of a scenario in parallel (seeds, key-path grid), one results table")
+    from .sweep import add_sweep_arguments
+
+    add_sweep_arguments(p)
+    p.set_defaults(func=cmd_sweep)
     p = sub.add_parser("stats", help="numbers out of a recording")
     p.add_argument("run", help="run directory or .mcap file")
     p.add_argument("--json", action="store_true")

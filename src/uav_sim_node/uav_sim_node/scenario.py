@@ -206,6 +206,33 @@ def load(path: Union[str, Path], aircraft: Optional[int] = None, duration_s: Opt
     return resolve(load_text(path), aircraft, duration_s, trigger, avoidance, observer)
 
 
+def with_values(text: str, values: dict) -> str:
+    """The scenario file `text` with `values` set at key paths, as YAML text to `resolve`.
+
+    Keys are written as a ScenarioError names them (`communication.trigger.policy`,
+    `aircraft[1].mass_kg`, `formation.offsets_m.uav2`, `split_key`). A key may be new to its
+    mapping (the loader then checks it is a field there), but its parent must be in the file: a
+    key below a missing section, or an index past a list's end, is an error naming the key."""
+    raw = parse(text)
+    for key, value in values.items():
+        path = split_key(key)
+        if not path:
+            raise ScenarioError(key, value, "a key path of the scenario file (section.key, list[index].key)")
+        node = raw
+        for depth, element in enumerate(path):
+            present = (isinstance(node, dict) and element in node) or (
+                isinstance(node, list) and isinstance(element, int) and 0 <= element < len(node))
+            settable = present or (isinstance(node, dict) and isinstance(element, str) and depth == len(path) - 1)
+            if not settable:
+                where = ".".join(str(e) for e in path[:depth]) or "the file's top level"
+                raise ScenarioError(key, value, f"a key path into the file: {where} has no {element!r}")
+            if depth == len(path) - 1:
+                node[element] = value
+            else:
+                node = node[element]
+    return yaml.safe_dump(raw, sort_keys=False, allow_unicode=True)
+
+
 def _check_overrides(aircraft, duration_s, trigger, avoidance, observer) -> None:
     if aircraft is not None and (isinstance(aircraft, bool) or not isinstance(aircraft, int) or aircraft < 1):
         raise ScenarioError("--aircraft", aircraft, "an integer ≥ 1")
