@@ -135,12 +135,14 @@ def plan(text: str, axes: list[tuple[str, list]], seeds: Optional[int] = None) -
         values = tuple(zip(keys, combination))
         name = f"case_{index:04d}"
         header = f"# uavswarm sweep {name}: " + ", ".join(f"{k} = {json.dumps(v)}" for k, v in values) + "\n"
+        if seeds is not None and dict(values)[SEED_KEY] == 0:  # the first seed of a grid point: is anything random there?
+            unseeded = Case(name, values[:-1], with_values(text, dict(values[:-1])))
+            if not is_seeded(_validated(unseeded)):
+                raise ScenarioError("--seeds", seeds, f"a scenario with something random in it; in {name} nothing is: only the gusts "
+                                                      "of a wind disturbance with turbulence are seeded (disturbance.seed). Sweep key "
+                                                      "paths with --grid instead")
         case = Case(name, values, header + with_values(text, dict(values)))
-        scenario = _validated(case)
-        if seeds is not None and not is_seeded(scenario):
-            raise ScenarioError("--seeds", seeds, f"a scenario with something random in it; in {name} nothing is: only the gusts of "
-                                                  "a wind disturbance with turbulence are seeded (disturbance.seed). Sweep key "
-                                                  "paths with --grid instead")
+        _validated(case)
         cases.append(case)
     return cases
 
@@ -340,8 +342,8 @@ def sweep(scenario_path: str, axes: list[tuple[str, list]], seeds: Optional[int]
     axes = sweep_axes(axes, seeds)
     cases = plan(load_text(scenario_path), axes, seeds)
     keys = [key for key, _ in axes]
-    out.mkdir(parents=True, exist_ok=True)
     with executor_of(executor_spec, workers) as (executor, description):
+        out.mkdir(parents=True, exist_ok=True)
         print(f"sweep: {len(cases)} cases of {scenario_path} over {', '.join(keys)} on a {description}", file=sys.stderr)
         start = time.perf_counter()
         results = run_cases(cases, executor, out, Progress(len(cases)))

@@ -225,7 +225,8 @@ def with_values(text: str, values: dict) -> str:
             settable = present or (isinstance(node, dict) and isinstance(element, str) and depth == len(path) - 1)
             if not settable:
                 where = ".".join(str(e) for e in path[:depth]) or "the file's top level"
-                raise ScenarioError(key, value, f"a key path into the file: {where} has no {element!r}")
+                has = f"{len(node)} entries, no [{element}]" if isinstance(node, list) else f"no {element!r}"
+                raise ScenarioError(key, value, f"a key path into the file: {where} has {has}")
             if depth == len(path) - 1:
                 node[element] = value
             else:
