@@ -5,7 +5,7 @@
 #                          [--duration S] [--trigger periodic|static|dynamic]
 #                          [--avoidance apf_cbf|apf|cone_cbf|apffcm|standard_apf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
-#                          [--ros-args ARGS... [--]]
+#                          [--foxglove [PORT]] [--foxglove-host HOST] [--ros-args ARGS... [--]]
 #
 # The scenario is validated first: an invalid file exits 2 before any process starts.
 # --namespace puts the whole swarm under NS (aircraft K in NS/uavK, the clock and recorder in NS);
@@ -17,6 +17,8 @@
 # with SIGINT, then SIGKILL after the grace period, also when the launcher itself is interrupted
 # (Ctrl-C) or the timeout passes. Prints the recording's path and its summary; exits non-zero
 # when any aircraft process failed. Process logs go to RUN_DIR/logs/.
+# --foxglove serves the run live over the Foxglove WebSocket protocol on ws://127.0.0.1:PORT
+# (default 8765; loopback only unless --foxglove-host names another address: no authentication).
 set -u
 set -m  # own process groups: children keep SIGINT (non-interactive bash ignores it in background jobs)
 
@@ -27,7 +29,8 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5
 namespace="" ros_args=()
-usage() { sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+foxglove_port="" foxglove_host=127.0.0.1
+usage() { sed -n '2,21p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -42,6 +45,9 @@ while [ $# -gt 0 ]; do
     --timeout) timeout=${2:-}; shift 2 ;;
     --grace) grace=${2:-}; shift 2 ;;
     --namespace) namespace=${2:-}; shift 2 ;;
+    --foxglove) foxglove_port=8765; shift
+                case "${1:-}" in [0-9]*) foxglove_port=$1; shift ;; esac ;;
+    --foxglove-host) foxglove_host=${2:-}; shift 2 ;;
     --ros-args) ros_args+=("$1"); shift
                 while [ $# -gt 0 ] && [ "$1" != -- ]; do ros_args+=("$1"); shift; done
                 [ $# -gt 0 ] && shift ;;
@@ -50,6 +56,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$scenario" ] || { echo "swarm.sh: --scenario FILE is required" >&2; exit 2; }
+case "$foxglove_port" in ''|[0-9]|[0-9][0-9]|[0-9][0-9][0-9]|[0-9][0-9][0-9][0-9]|[1-5][0-9][0-9][0-9][0-9]|6[0-5][0-9][0-9][0-9]) ;;
+  *) echo "swarm.sh: --foxglove '$foxglove_port': expected a TCP port number" >&2; exit 2 ;; esac
 case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expected lockstep or realtime" >&2; exit 2 ;; esac
 case "$namespace" in ''|/*) namespace=${namespace%/} ;; *) echo "swarm.sh: --namespace '$namespace': expected an absolute ROS namespace (/name)" >&2; exit 2 ;; esac
 for option in "grace:$grace" "timeout:${timeout:-0}"; do
@@ -86,21 +94,21 @@ started_at=$(date +%s)
 common=(--scenario "$scenario" "${overrides[@]}")
 # ROS arguments: the launcher's own (namespaces, sim time) first, the user's after them, so theirs win.
 swarm_ros=(--ros-args -r "__ns:=${namespace:-/}")
-pids=() aircraft_pids=()
+pids=() aircraft_pids=() viewer_pids=()
 progress=()
 [ -t 2 ] && progress=(--progress)
 
 stop_all() {
   local pid alive waited
-  for pid in "${pids[@]}"; do kill -INT "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}" "${viewer_pids[@]}"; do kill -INT "$pid" 2>/dev/null; done
   for ((waited = 0; waited < grace * 10; waited++)); do
     alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    for pid in "${pids[@]}" "${viewer_pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
     [ $alive -eq 0 ] && break
     sleep 0.1
   done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}" "${viewer_pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}" "${viewer_pids[@]}"; do wait "$pid" 2>/dev/null; done
   "$PY" -m uav_sim_node.shm --since "$started_at" 2>/dev/null
   [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
 }
@@ -120,6 +128,12 @@ else
 fi
 recorder_pid=$!
 pids+=("$recorder_pid")
+# The live view is no part of the run: the wait below does not count it, stop_all ends it.
+if [ -n "$foxglove_port" ]; then
+  "$PY" -m uav_sim_node.nodes.foxglove_bridge "${common[@]}" --port "$foxglove_port" --host "$foxglove_host" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/foxglove.log" 2>&1 &
+  viewer_pids+=($!)
+  echo "live view: ws://$foxglove_host:$foxglove_port (open it in Foxglove: Open connection > Foxglove WebSocket)" >&2
+fi
 if [ "$mode" = lockstep ]; then
   "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
   pids+=($!)
@@ -147,7 +161,8 @@ while [ $interrupted -eq 0 ]; do
   sleep 0.2
 done
 
-failed=0 left_running=0 infrastructure_failed=0
+failed=0 left_running=0 infrastructure_failed=0 viewer_failed=0
+for pid in "${viewer_pids[@]}"; do kill -0 "$pid" 2>/dev/null || { wait "$pid" || viewer_failed=1; }; done
 for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left_running=$((left_running + 1)); done
 for pid in "${pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
@@ -178,4 +193,5 @@ if [ $failed -gt 0 ] || [ $infrastructure_failed -eq 1 ] || [ $timed_out -eq 1 ]
   [ $infrastructure_failed -eq 1 ] && echo "swarm.sh: the recorder or the clock failed (see $run_dir/logs/)" >&2
   exit 1
 fi
+[ $viewer_failed -eq 1 ] && { echo "swarm.sh: the Foxglove live view failed (see $run_dir/logs/foxglove.log)" >&2; exit 1; }
 exit 0
