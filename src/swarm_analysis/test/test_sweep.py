@@ -94,6 +94,7 @@ def test_seeds_draw_the_gust_field_and_change_the_flight():
     axes = sweep_axes([("disturbance", [LIGHT_GUSTS]), ("duration_s", [1.0])], 2)
     cases = plan(PAPER000.read_text(), axes, seeds=2)
     assert [dict(c.values)["disturbance.seed"] for c in cases] == [0, 1]
+    assert "seed" not in LIGHT_GUSTS and all(dict(c.values)["disturbance"] == LIGHT_GUSTS for c in cases)  # values set, not edited
     fields = [resolve(c.text).disturbance.wind_field for c in cases]
     point = np.array([100.0, -50.0, 100.0])
     assert not np.allclose(fields[0].gust_enu(point, 3.0), fields[1].gust_enu(point, 3.0))

@@ -21,6 +21,7 @@ formation change it starts on its first slot at the formation's velocity.
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -228,7 +229,7 @@ def with_values(text: str, values: dict) -> str:
                 has = f"{len(node)} entries, no [{element}]" if isinstance(node, list) else f"no {element!r}"
                 raise ScenarioError(key, value, f"a key path into the file: {where} has {has}")
             if depth == len(path) - 1:
-                node[element] = value
+                node[element] = copy.deepcopy(value)  # a later key below it must not edit the caller's value
             else:
                 node = node[element]
     return yaml.safe_dump(raw, sort_keys=False, allow_unicode=True)
