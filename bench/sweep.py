@@ -1,5 +1,9 @@
 """Benchmark (not a test): the speed-up of `uavswarm sweep` with workers on this machine.
 
+The machine is shared: the wall time follows the CPU the sweep obtains, so each run also reports
+its cases' CPU time and `cores_obtained` (their CPU over the sweep's wall time) and the load
+average around it; on an idle 2-core host two workers obtain two cores.
+
 One seeded sweep, paper 000's four 6-DOF Zagis (ros_ws/config/paper000_circular.yaml, APFfCM) in
 Beard & McLain Table 4.1 light turbulence, one gust field per seed, run three times: a local pool
 of 1 worker, a local pool of 2, and a dask.distributed LocalCluster of 2 worker processes on
@@ -30,7 +34,9 @@ def timed(label: str, axes, seeds: int, executor: str, workers, scratch: Path) -
     out = scratch / label
     rows, facts = sweep(str(SCENARIO), axes, seeds, executor, workers, out)
     return {"label": label, "executed_on": facts["executed_on"], "wall_time_s": round(facts["wall_time_s"], 2),
-            "cases_per_s": round(len(rows) / facts["wall_time_s"], 3), "failed": facts["failed"], "load_average_before": load_before,
+            "cases_per_s": round(len(rows) / facts["wall_time_s"], 3), "case_cpu_s": round(facts["case_cpu_s"], 2),
+            "cores_obtained": round(facts["cores_obtained"], 2), "failed": facts["failed"], "load_average_before": load_before,
+            "load_average_after": os.getloadavg()[0],
             "table": (out / "results.csv").read_text()}
 
 

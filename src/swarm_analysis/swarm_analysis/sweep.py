@@ -44,7 +44,7 @@ import tempfile
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Optional
 
@@ -76,6 +76,8 @@ class Case:
 class CaseResult:
     name: str
     outcome: dict  # OUTCOME_FIELDS → value
+    wall_s: float = field(default=0.0, compare=False)  # the case on its worker: wall and CPU time (s), for sweep.json only
+    cpu_s: float = field(default=0.0, compare=False)
 
     @property
     def failed(self) -> bool:
@@ -164,12 +166,14 @@ def is_seeded(scenario: Scenario) -> bool:
 
 def run_case(case: Case) -> CaseResult:
     """The case through the in-process runner and the run statistics; an exception is its outcome."""
+    wall, cpu = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="uavswarm-sweep-") as scratch:
         try:
             run_dir = run_inprocess(resolve(case.text), Path(scratch) / case.name)
-            return CaseResult(case.name, outcome_of(run_stats(run_dir)))
+            outcome = outcome_of(run_stats(run_dir))
         except Exception as err:  # noqa: BLE001 - a case that raises is a failing case, reported with its error
-            return CaseResult(case.name, {**dict.fromkeys(OUTCOME_FIELDS), "status": "error", "failure": f"{type(err).__name__}: {err}"})
+            outcome = {**dict.fromkeys(OUTCOME_FIELDS), "status": "error", "failure": f"{type(err).__name__}: {err}"}
+    return CaseResult(case.name, outcome, time.perf_counter() - wall, time.process_time() - cpu)
 
 
 def outcome_of(stats: RunStats) -> dict:
@@ -351,7 +355,9 @@ def sweep(scenario_path: str, axes: list[tuple[str, list]], seeds: Optional[int]
     rows = table_rows(cases, results)
     tables = write_tables(out, rows)
     facts = {"scenario": str(scenario_path), "axes": dict(axes), "executor": executor_spec, "executed_on": description, "cases": len(cases),
-             "failed": [r.name for r in results if r.failed], "wall_time_s": wall, "tables": [p.name for p in tables]}
+             "failed": [r.name for r in results if r.failed], "wall_time_s": wall, "tables": [p.name for p in tables],
+             "case_wall_s": sum(r.wall_s for r in results), "case_cpu_s": sum(r.cpu_s for r in results),
+             "cores_obtained": sum(r.cpu_s for r in results) / wall}
     write_atomically(out / "sweep.json", json.dumps(facts, indent=2) + "\n")
     return rows, facts
 
@@ -365,7 +371,8 @@ def cmd_sweep(args) -> int:
         print("sweep: interrupted; no results table written", file=sys.stderr)
         return 130
     print(format_table(rows, list(facts["axes"])))
-    print(f"{facts['cases']} cases in {facts['wall_time_s']:.1f} s on a {facts['executed_on']}; "
+    print(f"{facts['cases']} cases in {facts['wall_time_s']:.1f} s on a {facts['executed_on']} "
+          f"({facts['case_cpu_s']:.1f} s of CPU: {facts['cores_obtained']:.2f} cores); "
           f"{len(facts['failed'])} failed" + (f" (scenario files in {Path(args.out) / 'failures'})" if facts["failed"] else ""))
     for name in facts["tables"]:
         print(f"table: {Path(args.out) / name}")

@@ -56,8 +56,9 @@ def swarm_topics(aircraft_ids) -> tuple[Topic, ...]:
         Topic("/swarm/start", "std_msgs/msg/Header", "recorder", "aircraft",
               "real-time mode: stamp = the wall-clock time (system clock) at which every aircraft takes step 0, "
               "sent once all announced readiness on their ack topic"),
-        Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder", "the recording (not published)",
-              "every aircraft's desired trajectory, its start slot and the obstacles, for Foxglove, written once at the start of the run"),
+        Topic("/swarm/markers", "visualization_msgs/msg/MarkerArray", "recorder, live view", "the recording, Foxglove (not published on DDS)",
+              "every aircraft's desired trajectory, its start slot and the obstacles, for Foxglove, written once at the start of the run "
+              "(the live view sends it every 2 s)"),
         *(t for a in aircraft_ids for t in aircraft_topics(a)),
     )
 
