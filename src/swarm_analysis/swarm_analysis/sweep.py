@@ -318,10 +318,17 @@ def write_tables(out: Path, rows: list[dict]) -> list[Path]:
         return written
     path = out / "results.parquet"
     partial = path.with_name(path.name + ".partial")
-    columns = {k: [json.dumps(r[k]) if isinstance(r[k], (list, dict)) else r[k] for r in rows] for k in rows[0]}
-    pyarrow.parquet.write_table(pyarrow.table(columns), partial)
+    pyarrow.parquet.write_table(pyarrow.table({k: parquet_column(pyarrow, [r[k] for r in rows]) for k in rows[0]}), partial)
     partial.replace(path)
     return [*written, path]
+
+
+def parquet_column(pyarrow, values: list):
+    """The column as Arrow infers it; as JSON text where it cannot (lists, mappings, mixed types)."""
+    try:
+        return pyarrow.array(values)
+    except (pyarrow.ArrowInvalid, pyarrow.ArrowTypeError):
+        return pyarrow.array([None if v is None else json.dumps(v) for v in values])
 
 
 def format_table(rows: list[dict], keys: list[str]) -> str:

@@ -155,3 +155,15 @@ def test_an_interrupted_sweep_leaves_no_table(tmp_path):
             proc.wait()
     assert proc.returncode == 130, stderr
     assert not (out / "results.csv").exists() and not list(out.rglob("*.partial"))
+
+
+def test_with_pyarrow_the_table_is_also_parquet_with_the_same_values(tmp_path):
+    parquet = pytest.importorskip("pyarrow.parquet")
+    from swarm_analysis.sweep import write_tables
+
+    rows = [{"case": "case_0000", "k": 1, "x": 0.1, "status": "ok", "none": None},
+            {"case": "case_0001", "k": "periodic", "x": 1e-300, "status": "collision", "none": None}]
+    assert [p.name for p in write_tables(tmp_path, rows)] == ["results.csv", "results.parquet"]
+    table = parquet.read_table(tmp_path / "results.parquet").to_pylist()
+    assert [r["x"] for r in table] == [0.1, 1e-300] and [r["k"] for r in table] == ["1", '"periodic"']  # mixed: JSON text
+    assert [r["status"] for r in table] == ["ok", "collision"] and not list(tmp_path.glob("*.partial"))
