@@ -1,14 +1,16 @@
-"""End-to-end: `swarm.sh --foxglove PORT` serves a real-time run over the Foxglove WebSocket protocol.
+"""End-to-end: `swarm.sh --foxglove PORT` serves a lockstep run over the Foxglove WebSocket protocol.
 
 A WebSocket client (tornado's, installed with dask.distributed: an implementation independent of
-the server's) connects while four aircraft fly, offering the protocol under both its names:
+the server's) connects while four aircraft fly 10 s in lockstep, offering the protocol under both its names:
 foxglove.websocket.v1 (the ws-protocol spec) and foxglove.sdk.v1, the same protocol renamed, the
 only one foxglove-sdk 0.30 accepts (its handshake answers 400 to foxglove.websocket.v1 alone). It reads
 the server's `advertise`, subscribes to /uav1/state and /swarm/markers and waits for a binary
 message-data frame of each (opcode 1, subscription id, receive time, payload). The payload of
 /uav1/state must decode with rclpy.serialization to an Odometry with finite numbers, and be a
 message the recorder wrote, byte for byte; the channels carry the recorder's ros2msg schemas. The
-server listens on loopback only.
+server listens on loopback only. The viewer joins at step 0 and the run still completes with every
+state recorded: it is no reader the run waits for. (The same test in real time, `--mode realtime`,
+passes too; one run keeps the default suite short.)
 """
 from __future__ import annotations
 
@@ -85,13 +87,21 @@ async def first_messages(url: str, timeout_s: float) -> tuple[dict, dict]:
     return channels, payloads
 
 
+MODE, DURATION_S = "lockstep", 10.0
+
+
 def test_a_live_run_serves_decodable_cdr_messages_over_foxglove_websocket(processes, dds_env, tmp_path):
     port = free_port()
-    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--mode", "realtime", "--duration", "8",
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--mode", MODE, "--duration", str(DURATION_S),
                                 "--foxglove", str(port), "--out", tmp_path], env=dds_env, stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
-    channels, payloads = asyncio.run(first_messages(f"ws://127.0.0.1:{port}", timeout_s=60.0))
-    assert listening_addresses(port) == {"0100007F"}, "loopback 127.0.0.1 only"
+    try:
+        channels, payloads = asyncio.run(first_messages(f"ws://127.0.0.1:{port}", timeout_s=60.0))
+        assert listening_addresses(port) == {"0100007F"}, "loopback 127.0.0.1 only"
+    except BaseException:
+        launcher.terminate()
+        print("launcher:", *launcher.communicate(timeout=60), sep="\n")
+        raise
     stdout, stderr = launcher.communicate(timeout=120)
     assert launcher.returncode == 0, stderr + stdout
     assert f"live view: ws://127.0.0.1:{port}" in stderr
@@ -100,7 +110,7 @@ def test_a_live_run_serves_decodable_cdr_messages_over_foxglove_websocket(proces
         channel = channels[topic]
         assert (channel["encoding"], channel["schemaName"], channel["schemaEncoding"]) == ("cdr", type_name, "ros2msg")
         assert channel["schema"] == msgdef_text(type_name)
-    assert "/lockstep/tick" not in channels
+    assert "/lockstep/tick" not in channels and "/swarm/start" not in channels
 
     state = wire.deserialize_message(payloads["/uav1/state"], wire.Odometry)
     p, q, v = state.pose.pose.position, state.pose.pose.orientation, state.twist.twist.linear
@@ -108,6 +118,7 @@ def test_a_live_run_serves_decodable_cdr_messages_over_foxglove_websocket(proces
     assert all(math.isfinite(x) for x in numbers)
     assert (state.header.frame_id, state.child_frame_id) == ("world", "uav1/base_link")
     assert abs(math.hypot(q.x, q.y, q.z, q.w) - 1.0) < 1e-9
-    recorded = {data: t for topic, _type, t, data in read_raw(only_run_dir(tmp_path)) if topic == "/uav1/state"}
+    recorded = [data for topic, _type, _t, data in read_raw(only_run_dir(tmp_path)) if topic == "/uav1/state"]
     assert payloads["/uav1/state"] in recorded, "the viewer gets the bytes the recorder wrote"
+    assert len(recorded) == round(DURATION_S / 0.02) + 1  # every step's state, steps 0..K at the scenario's 50 Hz
     assert wire.deserialize_message(payloads["/swarm/markers"], wire.MarkerArray).markers

@@ -130,7 +130,7 @@ recorder_pid=$!
 pids+=("$recorder_pid")
 # The live view is no part of the run: the wait below does not count it, stop_all ends it.
 if [ -n "$foxglove_port" ]; then
-  "$PY" -m uav_sim_node.nodes.foxglove_bridge "${common[@]}" --port "$foxglove_port" --host "$foxglove_host" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/foxglove.log" 2>&1 &
+  "$PY" -m uav_sim_node.nodes.foxglove_bridge "${common[@]}" --mode "$mode" --port "$foxglove_port" --host "$foxglove_host" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/foxglove.log" 2>&1 &
   viewer_pids+=($!)
   echo "live view: ws://$foxglove_host:$foxglove_port (open it in Foxglove: Open connection > Foxglove WebSocket)" >&2
 fi
