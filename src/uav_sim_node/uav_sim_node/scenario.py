@@ -226,8 +226,13 @@ def with_values(text: str, values: dict) -> str:
             settable = present or (isinstance(node, dict) and isinstance(element, str) and depth == len(path) - 1)
             if not settable:
                 where = ".".join(str(e) for e in path[:depth]) or "the file's top level"
-                has = f"{len(node)} entries, no [{element}]" if isinstance(node, list) else f"no {element!r}"
-                raise ScenarioError(key, value, f"a key path into the file: {where} has {has}")
+                if isinstance(node, list) and isinstance(element, int):
+                    why = f"{where} has {len(node)} entries, no [{element}]"
+                elif isinstance(node, list):
+                    why = f"{where} is a list of {len(node)} entries: index it ({where}[0].{element})"
+                else:
+                    why = f"{where} has no {element!r}"
+                raise ScenarioError(key, value, f"a key path into the file: {why}")
             if depth == len(path) - 1:
                 node[element] = copy.deepcopy(value)  # a later key below it must not edit the caller's value
             else:
