@@ -131,7 +131,7 @@ def plan(text: str, axes: list[tuple[str, list]], seeds: Optional[int] = None) -
     keys = [key for key, _ in axes]
     for key in keys:
         if keys.count(key) > 1:
-            raise ScenarioError(key, None, "one axis per key (it is swept twice: --grid and --seeds set disturbance.seed)")
+            raise ScenarioError(key, None, "one axis per key (it is given twice; --seeds is the axis disturbance.seed)")
     cases = []
     for index, combination in enumerate(itertools.product(*(values for _, values in axes))):
         values = tuple(zip(keys, combination))

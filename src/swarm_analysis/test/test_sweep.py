@@ -117,10 +117,12 @@ def test_seeds_on_a_scenario_without_gusts_are_refused(tmp_path, capsys):
     ("collision_avoidance.method=apf_cbf", "collision_avoidance.method"),  # the file has no such section
     ("aircraft[7].mass_kg=200", "aircraft[7].mass_kg"),
     ("duration_s", "--grid"),
+    ("disturbance.seed=1,2 --seeds 2", "disturbance.seed = None: expected one axis per key"),
 ])
 def test_a_bad_key_or_value_stops_the_sweep_before_any_case_runs(tmp_path, capsys, grid, named):
     out = tmp_path / "out"
-    assert main(["sweep", "--scenario", str(DEFAULT), "--grid", grid, "--out", str(out)]) == 2
+    grid, *more = grid.split(" ")
+    assert main(["sweep", "--scenario", str(DEFAULT), "--grid", grid, *more, "--out", str(out)]) == 2
     error = capsys.readouterr().err
     assert error.startswith("invalid scenario: ") and named in error, error
     assert not out.exists()
