@@ -128,6 +128,18 @@ def test_a_bad_key_or_value_stops_the_sweep_before_any_case_runs(tmp_path, capsy
     assert not out.exists()
 
 
+@pytest.mark.parametrize("executor, named", [
+    (["--executor", "dask:127.0.0.1:8786"], "--executor = 'dask:127.0.0.1:8786': expected local or dask://HOST:PORT"),
+    (["--executor", "dask://127.0.0.1:8786", "--workers", "2"], "--workers = 2: expected no value with a dask executor"),
+    (["--workers", "0"], "--workers = 0: expected an integer ≥ 1"),
+])
+def test_a_bad_executor_is_refused_before_any_case_runs(tmp_path, capsys, executor, named):
+    out = tmp_path / "out"
+    assert main(["sweep", "--scenario", str(DEFAULT), "--grid", "duration_s=1", *executor, "--out", str(out)]) == 2
+    assert named in capsys.readouterr().err
+    assert not out.exists()
+
+
 def test_grid_values_parse_as_json_then_yaml():
     assert split_values("1,[2, 3],{a: 4, b: 5}") == ["1", "[2, 3]", "{a: 4, b: 5}"]
     assert parse_grid("k=1e-3,true,periodic,[1, 2],{a: 4}") == ("k", [1e-3, True, "periodic", [1, 2], {"a": 4}])
