@@ -7,7 +7,7 @@
 #                          [--avoidance apf_cbf|apf|cone_cbf|apffcm|standard_apf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
 #                          [--foreign refuse|warn] [--probe S] [--settle S] [--faults KEY=VALUE,...]
-#                          [--ros-args ARGS... [--]]
+#                          [--foxglove [PORT]] [--foxglove-host HOST] [--ros-args ARGS... [--]]
 #
 # --faults overrides keys of the scenario's faults: section (drop.model=independent,drop.probability=0.3,
 # delay.fixed_s=0.05,kill=[{aircraft: uav3, at_s: 20}], ...); kills and freezes are sent by a fault
@@ -26,9 +26,11 @@
 # Before anything starts, a probe listens on the domain for --probe S (default 3): ROS nodes it
 # finds were not started by this launcher, and it refuses the domain (exit 2), or with
 # --foreign warn says so and goes on. With ROS_SECURITY_ENABLE=true (ROS_SECURITY_* pass through
-# to every process) each process gets the enclave of its own name (NS/recorder, NS/clock, NS/planner, NS/uavK)
+# to every process) each process gets the enclave of its own name (NS/recorder, NS/clock, NS/planner, NS/foxglove_bridge, NS/uavK)
 # and the launcher first checks the keystore holds them and the middleware has DDS Security; if
 # not it exits 2 naming the cause (the PyPI wheels' Fast DDS has no security plugins).
+# --foxglove serves the run live over the Foxglove WebSocket protocol on ws://127.0.0.1:PORT
+# (default 8765; loopback only unless --foxglove-host names another address: no authentication).
 set -u
 set -m  # own process groups: children keep SIGINT (non-interactive bash ignores it in background jobs)
 
@@ -39,7 +41,8 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
 namespace="" ros_args=() foreign=refuse probe_s=3 settle_s=10
-usage() { sed -n '2,30p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+foxglove_port="" foxglove_host=127.0.0.1
+usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -58,6 +61,9 @@ while [ $# -gt 0 ]; do
     --foreign) foreign=${2:-}; shift 2 ;;
     --probe) probe_s=${2:-}; shift 2 ;;
     --settle) settle_s=${2:-}; shift 2 ;;
+    --foxglove) foxglove_port=8765; shift
+                case "${1:-}" in [0-9]*) foxglove_port=$1; shift ;; esac ;;
+    --foxglove-host) foxglove_host=${2:-}; shift 2 ;;
     --ros-args) ros_args+=("$1"); shift
                 while [ $# -gt 0 ] && [ "$1" != -- ]; do ros_args+=("$1"); shift; done
                 [ $# -gt 0 ] && shift ;;
@@ -66,6 +72,8 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$scenario" ] || { echo "swarm.sh: --scenario FILE is required" >&2; exit 2; }
+case "$foxglove_port" in ''|[0-9]|[0-9][0-9]|[0-9][0-9][0-9]|[0-9][0-9][0-9][0-9]|[1-5][0-9][0-9][0-9][0-9]|6[0-5][0-9][0-9][0-9]) ;;
+  *) echo "swarm.sh: --foxglove '$foxglove_port': expected a TCP port number" >&2; exit 2 ;; esac
 case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expected lockstep or realtime" >&2; exit 2 ;; esac
 case "$foreign" in refuse|warn) ;; *) echo "swarm.sh: --foreign '$foreign': expected refuse or warn" >&2; exit 2 ;; esac
 case "$probe_s" in ''|*[!0-9.]*|*.*.*) echo "swarm.sh: --probe '$probe_s': expected a duration in seconds" >&2; exit 2 ;; esac
@@ -113,6 +121,7 @@ if [ "${ROS_SECURITY_ENABLE:-}" = true ]; then
   enclaves=(--enclave "$namespace/recorder")
   [ "$mode" = lockstep ] && enclaves+=(--enclave "$namespace/clock")
   [ "$planner" = true ] && enclaves+=(--enclave "$namespace/planner")
+  [ -n "$foxglove_port" ] && enclaves+=(--enclave "$namespace/foxglove_bridge")
   for id in "${ids[@]}"; do enclaves+=(--enclave "$namespace/$id"); done
 fi
 enclave_of() { [ $secured -eq 1 ] && printf '%s\n' --ros-args --enclave "$namespace/$1"; }
@@ -141,17 +150,17 @@ started_at=$(date +%s)
 common=(--scenario "$scenario" "${overrides[@]}")
 # ROS arguments: the launcher's own (namespaces, sim time) first, the user's after them, so theirs win.
 swarm_ros=(--ros-args -r "__ns:=${namespace:-/}")
-pids=() aircraft_pids=() aircraft_pid_args=() killed_pids=()
+pids=() aircraft_pids=() aircraft_pid_args=() killed_pids=() viewer_pids=()
 declare -A role_of=()  # pid -> recorder, clock, planner or the aircraft id, for the failure report
 progress=()
 [ -t 2 ] && progress=(--progress)
 
 stop_all() {
   local pid alive waited
-  for pid in "${pids[@]}"; do kill -INT "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}" "${viewer_pids[@]}"; do kill -INT "$pid" 2>/dev/null; done
   for ((waited = 0; waited < grace * 10; waited++)); do
     alive=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+    for pid in "${pids[@]}" "${viewer_pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
     [ $alive -eq 0 ] && break
     sleep 0.1
   done
@@ -160,7 +169,8 @@ stop_all() {
       echo "swarm.sh: ${role_of[$pid]} (pid $pid) did not stop within $grace s of SIGINT: killed" | tee -a "$run_dir/logs/launcher.log" >&2
     fi
   done
-  for pid in "${pids[@]}"; do wait "$pid" 2>/dev/null; done
+  for pid in "${viewer_pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
+  for pid in "${pids[@]}" "${viewer_pids[@]}"; do wait "$pid" 2>/dev/null; done
   "$PY" -m uav_sim_node.shm --since "$started_at" 2>/dev/null
   [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
 }
@@ -195,6 +205,12 @@ pids+=("$recorder_pid") role_of[$recorder_pid]=recorder
 if [ "$planner" = true ]; then
   "$PY" -m uav_sim_node.nodes.planner "${common[@]}" "${swarm_ros[@]}" $(enclave_of planner) "${ros_args[@]}" >"$run_dir/logs/planner.log" 2>&1 &
   pids+=($!) role_of[$!]=planner
+fi
+# The live view is no part of the run: the wait below does not count it, stop_all ends it.
+if [ -n "$foxglove_port" ]; then
+  "$PY" -m uav_sim_node.nodes.foxglove_bridge "${common[@]}" --mode "$mode" --port "$foxglove_port" --host "$foxglove_host" "${swarm_ros[@]}" $(enclave_of foxglove_bridge) "${ros_args[@]}" >"$run_dir/logs/foxglove.log" 2>&1 &
+  viewer_pids+=($!)
+  echo "live view: ws://$foxglove_host:$foxglove_port (open it in Foxglove: Open connection > Foxglove WebSocket)" >&2
 fi
 if [ "$mode" = lockstep ]; then
   "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" $(enclave_of clock) "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
@@ -235,7 +251,8 @@ while [ $interrupted -eq 0 ]; do
   sleep 0.2
 done
 
-failed=0 left_running=0 infrastructure_failed=0
+failed=0 left_running=0 infrastructure_failed=0 viewer_failed=0
+for pid in "${viewer_pids[@]}"; do kill -0 "$pid" 2>/dev/null || { wait "$pid" || viewer_failed=1; }; done
 for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left_running=$((left_running + 1)); done
 for pid in "${pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
@@ -271,4 +288,5 @@ if [ $failed -gt 0 ] || [ $infrastructure_failed -eq 1 ] || [ $timed_out -eq 1 ]
   [ $infrastructure_failed -eq 1 ] && echo "swarm.sh: the recorder, the clock or the planner failed (see $run_dir/logs/)" >&2
   exit 1
 fi
+[ $viewer_failed -eq 1 ] && { echo "swarm.sh: the Foxglove live view failed (see $run_dir/logs/foxglove.log)" >&2; exit 1; }
 exit 0

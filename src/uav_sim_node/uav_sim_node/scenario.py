@@ -28,6 +28,7 @@ node sends them.
 """
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 from functools import cached_property
@@ -295,6 +296,39 @@ def _check_faults(faults: FaultsConfig, ids: tuple[str, ...], duration_s: float)
                 raise ScenarioError(f"faults.{kind}[{i}].aircraft", entry.aircraft, f"one of the roster {', '.join(ids)}")
             if entry.at_s > duration_s:
                 raise ScenarioError(f"faults.{kind}[{i}].at_s", entry.at_s, f"a time within the run, ≤ duration_s = {duration_s:g}")
+
+
+def with_values(text: str, values: dict) -> str:
+    """The scenario file `text` with `values` set at key paths, as YAML text to `resolve`.
+
+    Keys are written as a ScenarioError names them (`communication.trigger.policy`,
+    `aircraft[1].mass_kg`, `formation.offsets_m.uav2`, `split_key`). A key may be new to its
+    mapping (the loader then checks it is a field there), but its parent must be in the file: a
+    key below a missing section, or an index past a list's end, is an error naming the key."""
+    raw = parse(text)
+    for key, value in values.items():
+        path = split_key(key)
+        if not path:
+            raise ScenarioError(key, value, "a key path of the scenario file (section.key, list[index].key)")
+        node = raw
+        for depth, element in enumerate(path):
+            present = (isinstance(node, dict) and element in node) or (
+                isinstance(node, list) and isinstance(element, int) and 0 <= element < len(node))
+            settable = present or (isinstance(node, dict) and isinstance(element, str) and depth == len(path) - 1)
+            if not settable:
+                where = ".".join(str(e) for e in path[:depth]) or "the file's top level"
+                if isinstance(node, list) and isinstance(element, int):
+                    why = f"{where} has {len(node)} entries, no [{element}]"
+                elif isinstance(node, list):
+                    why = f"{where} is a list of {len(node)} entries: index it ({where}[0].{element})"
+                else:
+                    why = f"{where} has no {element!r}"
+                raise ScenarioError(key, value, f"a key path into the file: {why}")
+            if depth == len(path) - 1:
+                node[element] = copy.deepcopy(value)  # a later key below it must not edit the caller's value
+            else:
+                node = node[element]
+    return yaml.safe_dump(raw, sort_keys=False, allow_unicode=True)
 
 
 def _check_overrides(aircraft, duration_s, trigger, avoidance, observer) -> None:
