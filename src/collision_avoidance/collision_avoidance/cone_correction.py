@@ -100,9 +100,13 @@ class AccelerationQP(VelocityQP):
     """`VelocityQP` with OSQP's step size ρ adapted every 25 iterations. With the velocity filter's
     setting (the interval follows the setup time, which for three unknowns never triggers it) a
     row parallel to a box face with its bound near 0, which the collision-course convention
-    produces (q̂ along the lateral axis), holds ADMM at ρ = 0.1 for all 4000 iterations."""
+    produces (q̂ along the lateral axis), holds ADMM at ρ = 0.1 for all 4000 iterations. A row
+    nearly parallel to a box face whose solution sits in the corner they make (degenerate: both
+    active) still needed more: over 3000 random one-row problems 11 reached 4000 iterations, none
+    20000 (ρ = 1 instead: 16 failed), so the limit is 20000; easy problems stop at their tolerance
+    as before."""
 
-    SETTINGS = dict(VelocityQP.SETTINGS, adaptive_rho_interval=25)
+    SETTINGS = dict(VelocityQP.SETTINGS, adaptive_rho_interval=25, max_iter=20000)
 
 
 @dataclass(frozen=True)
