@@ -118,6 +118,13 @@ class HostedRun:
     multicast_dropped: dict[str, int] = field(default_factory=dict)
 
 
+def wait_for_line(path: Path, text: str, deadline_s: float) -> None:
+    """Until `text` appears in the file at `path` or the monotonic deadline passes (then the run
+    goes on, and what the witness missed shows in the test's counts)."""
+    while time.monotonic() < deadline_s and text not in path.read_text():
+        time.sleep(0.1)
+
+
 def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast", partition: Partition | None = None,
                      timeout_s: float = 240.0, discovery_timeout_s: float = 30.0, scenario: Path | None = None,
                      roster: list[str] | None = None) -> HostedRun:
@@ -156,7 +163,11 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
                                             *(["--aircraft", len(roster)] if roster else []),
                                             "--out", out / "witness.jsonl"], env=env_of["clock"], cwd=REPO, stdout=witness_log, stderr=witness_log)
             started = {}
-            for service, argv in commands.items():
+            # the clock last, once the witness hears every aircraft: with unicast peers discovery takes
+            # seconds, and a short run could otherwise end before the bystander matched them all
+            for service, argv in sorted(commands.items(), key=lambda item: item[0] == "clock"):
+                if service == "clock":
+                    wait_for_line(logs / "witness.log", "witnessing", deadline_s=time.monotonic() + discovery_timeout_s)
                 log = files.enter_context(open(logs / f"{service}.log", "w"))
                 extra = {"out": run_dir} if service == "recorder" else {}
                 started[service] = hosts.start(service, local_argv(argv, **overrides, **extra), env=env_of[service], cwd=REPO,
