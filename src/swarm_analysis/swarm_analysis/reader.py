@@ -5,24 +5,34 @@ names it used in its facts (`topic_names`), and they are mapped back.
 
 Everything downstream is computed from the MCAP alone: the recorder's counts are what crossed
 the wire, the aircraft's last diagnostics are their own counters.
+
+The file is read once with mcap's reader, no message decoder: every topic is counted, and only the
+aircraft topics the analysis reads (`DECODED_TYPES`) are decoded, straight from their CDR bytes
+with `uav_sim_node.codec`, states and broadcasts a topic at a time as numpy arrays. Messages are
+taken in log-time order, ties in file order: the order of mcap's `log_time_order=True`.
 """
 from __future__ import annotations
 
 import json
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
+from operator import attrgetter
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 import yaml
 from mcap.reader import make_reader
-from mcap_ros2.decoder import DecoderFactory
 
+from uav_sim_node import codec
+from uav_sim_node.frames import rotation_from_quaternion
 from uav_sim_node.recording import RecordingError, mcap_path_of, read_attachment, read_metadata
 from uav_sim_node.scenario import Scenario, parse, resolve
 from uav_sim_node.scenario_upgrade import is_first_layout, upgrade
-from uav_sim_node.wire import seconds_of, world_velocity
+
+DECODED_TYPES = {"state": codec.ODOMETRY, "broadcast": codec.ODOMETRY, "cmd": "geometry_msgs/msg/Vector3Stamped",
+                 "diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}
+"""The aircraft topics the analysis decodes (`/uavK/<leaf>`), and the type each must have; every
+other topic (ticks, clock, markers, routes, ...) is only counted."""
 
 
 @dataclass
@@ -75,33 +85,23 @@ def read_recording(run) -> Recording:
     if "aircraft" not in run_facts or "duration_s" not in run_facts:
         raise RecordingError(f"{mcap_path_of(run)}: not a uavswarm recording (no 'uavswarm' metadata record)")
     scenario = recorded_scenario(run, run_facts)
-    counts: Counter[str] = Counter()
-    tracks: dict[str, AircraftTrack] = defaultdict(AircraftTrack)
-    broadcast_stamps: dict[str, list] = defaultdict(list)
-    commands: dict[str, CommandTrack] = defaultdict(CommandTrack)
-    diagnostics: dict[str, dict[str, str]] = {}
     documented = {name: topic for topic, name in json.loads(run_facts.get("topic_names", "{}")).items()}
-    for recorded, msg in _decoded(run):
-        topic = documented.get(recorded, recorded)
-        counts[topic] += 1
-        aircraft, leaf = aircraft_topic(topic)
-        if leaf == "state":
-            p = msg.pose.pose.position
-            track = tracks[aircraft]
-            track.stamps_s.append(seconds_of(msg.header.stamp))
-            track.positions_m.append((p.x, p.y, p.z))
-            track.velocities_mps.append(tuple(float(v) for v in world_velocity(msg)))
-        elif leaf == "broadcast":
-            broadcast_stamps[aircraft].append(seconds_of(msg.header.stamp))
-        elif leaf == "cmd":
-            command = commands[aircraft]
-            command.stamps_s.append(seconds_of(msg.header.stamp))
-            command.values.append((msg.vector.x, msg.vector.y, msg.vector.z))
-        elif leaf == "diagnostics":
-            for status in msg.status:
-                diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
-    return Recording(mcap_path_of(run), run_facts, facts.get("uavswarm.result", {}), scenario, counts, dict(tracks),
-                     dict(broadcast_stamps), diagnostics, dict(commands))
+    counts, payloads = _recorded_payloads(run, documented)
+    tracks, broadcast_stamps, commands = {}, {}, {}
+    for aircraft, messages in payloads["state"].items():
+        stamps_s, positions_m, velocities_mps = _states(messages, f"/{aircraft}/state")
+        tracks[aircraft] = AircraftTrack(stamps_s.tolist(), _rows(positions_m), _rows(velocities_mps))
+    for aircraft, messages in payloads["broadcast"].items():
+        broadcast_stamps[aircraft] = _joined(_odometry(messages, f"/{aircraft}/broadcast"), "stamps_s").tolist()
+    for aircraft, messages in payloads["cmd"].items():
+        decoded = _decoded_each(messages, codec.decode_vector3_stamped, f"/{aircraft}/cmd")
+        commands[aircraft] = CommandTrack([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in decoded], [m.vector for m in decoded])
+    diagnostics: dict[str, dict[str, str]] = {}
+    for msg in _decoded_each(payloads["diagnostics"], codec.decode_diagnostic_array, "an aircraft's diagnostics"):
+        for status in msg.status:
+            diagnostics[status.name] = {kv.key: kv.value for kv in status.values}
+    return Recording(mcap_path_of(run), run_facts, facts.get("uavswarm.result", {}), scenario, counts, tracks,
+                     broadcast_stamps, diagnostics, commands)
 
 
 def recorded_scenario(run, run_facts: dict[str, str]) -> Scenario:
@@ -124,11 +124,92 @@ def aircraft_topic(topic: str) -> tuple[str | None, str | None]:
     return parts[1], parts[2]
 
 
-def _decoded(run) -> Iterator[tuple[str, object]]:
-    with open(mcap_path_of(run), "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _schema, channel, _message, decoded in reader.iter_decoded_messages(log_time_order=True):
-            yield channel.topic, decoded
+def _recorded_payloads(run, documented: dict[str, str]) -> tuple[Counter, dict]:
+    """One pass over the recording: messages per topic (documented names), and the CDR bytes of
+    the decoded topics, leaf → aircraft → payloads in log-time order ("diagnostics": one list
+    of every aircraft's, in log-time order across them, as a status's last value is the latest).
+
+    mcap's reader yields a seeking read's messages in chunk-index order; sorting them stably by
+    log time then gives mcap's log-time order (ties by chunk offset, then place in the chunk),
+    without its priority queue, when the chunk indexes are in file order, as a writer puts them.
+    Otherwise mcap orders them (and the sort keeps its order)."""
+    path = mcap_path_of(run)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        records = list(reader.iter_messages(log_time_order=not _chunks_in_file_order(reader.get_summary())))
+    records.sort(key=_log_time)
+    counts: Counter[str] = Counter()
+    payloads = {leaf: defaultdict(list) for leaf in DECODED_TYPES if leaf != "diagnostics"}
+    payloads["diagnostics"] = []
+    routes: dict[int, tuple[str, list | None]] = {}
+    for schema, channel, message in records:
+        route = routes.get(channel.id)
+        if route is None:
+            route = routes[channel.id] = _route(path, schema, channel, documented, payloads)
+        topic, sink = route
+        counts[topic] += 1
+        if sink is not None:
+            sink.append(message.data)
+    return counts, payloads
+
+
+def _chunks_in_file_order(summary) -> bool:
+    offsets = [] if summary is None else [index.chunk_start_offset for index in summary.chunk_indexes]
+    return all(a < b for a, b in zip(offsets, offsets[1:]))
+
+
+def _log_time(record) -> int:
+    return record[2].log_time
+
+
+def _route(path: Path, schema, channel, documented: dict[str, str], payloads: dict) -> tuple[str, list | None]:
+    """A channel's documented topic, and the list its payloads go to (None: only counted)."""
+    topic = documented.get(channel.topic, channel.topic)
+    aircraft, leaf = aircraft_topic(topic)
+    expected = DECODED_TYPES.get(leaf)
+    if expected is None:
+        return topic, None
+    recorded = None if schema is None else schema.name
+    if recorded != expected or channel.message_encoding != "cdr":
+        raise RecordingError(f"{path}: {channel.topic} recorded as {recorded} in {channel.message_encoding!r}: "
+                             f"expected {expected} in 'cdr'")
+    return topic, payloads["diagnostics"] if leaf == "diagnostics" else payloads[leaf][aircraft]
+
+
+def _odometry(payloads: list[bytes], topic: str) -> list[codec.OdometryBatch]:
+    """A topic's Odometry messages as batches, in order. An aircraft's messages share one layout
+    (fixed frame ids) and make one batch; a topic whose messages do not (a foreign publisher's
+    frame ids) is read a message at a time."""
+    try:
+        return [codec.decode_odometry_batch(payloads)]
+    except codec.CodecError:
+        return _decoded_each([[p] for p in payloads], codec.decode_odometry_batch, topic)
+
+
+def _joined(batches: list[codec.OdometryBatch], name: str) -> np.ndarray:
+    return np.concatenate([getattr(batch, name) for batch in batches])
+
+
+def _states(payloads: list[bytes], topic: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(stamps (s), positions, world-frame velocities): each velocity the body-frame twist rotated
+    by its attitude as `uav_sim_node.wire.world_velocity` does, in one stacked matmul (the same
+    3×3 product per row, hence the same rounding)."""
+    batches = _odometry(payloads, topic)
+    x, y, z, w = _joined(batches, "orientation_xyzw").T
+    rotations = np.ascontiguousarray(np.moveaxis(rotation_from_quaternion(x, y, z, w), -1, 0))
+    body_mps = _joined(batches, "linear_velocity_mps")
+    return _joined(batches, "stamps_s"), _joined(batches, "position_m"), np.matmul(rotations, body_mps[:, :, None])[:, :, 0]
+
+
+def _decoded_each(payloads: list[bytes], decode, topic: str) -> list:
+    try:
+        return [decode(p) for p in payloads]
+    except codec.CodecError as error:
+        raise RecordingError(f"{topic}: {error}") from None
+
+
+def _rows(values: np.ndarray) -> list[tuple]:
+    return list(map(tuple, values.tolist()))
 
 
 def track_arrays(track: AircraftTrack) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
