@@ -8,7 +8,7 @@ the wire, the aircraft's last diagnostics are their own counters.
 
 The file is read once with mcap's reader, no message decoder: every topic is counted, and only the
 aircraft topics the analysis reads (`DECODED_TYPES`) are decoded, straight from their CDR bytes
-with `uav_sim_node.codec`, states and broadcasts a topic at a time as numpy arrays. Messages are
+with `uav_sim_node.codec`: states, broadcasts and commands a topic at a time as numpy arrays. Messages are
 taken in log-time order, ties in file order: the order of mcap's `log_time_order=True`.
 """
 from __future__ import annotations
@@ -92,10 +92,10 @@ def read_recording(run) -> Recording:
         stamps_s, positions_m, velocities_mps = _states(messages, f"/{aircraft}/state")
         tracks[aircraft] = AircraftTrack(stamps_s.tolist(), _rows(positions_m), _rows(velocities_mps))
     for aircraft, messages in payloads["broadcast"].items():
-        broadcast_stamps[aircraft] = _joined(_odometry(messages, f"/{aircraft}/broadcast"), "stamps_s").tolist()
+        broadcast_stamps[aircraft] = _joined(_batches(messages, codec.decode_odometry_batch, f"/{aircraft}/broadcast"), "stamps_s").tolist()
     for aircraft, messages in payloads["cmd"].items():
-        decoded = _decoded_each(messages, codec.decode_vector3_stamped, f"/{aircraft}/cmd")
-        commands[aircraft] = CommandTrack([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in decoded], [m.vector for m in decoded])
+        batches = _batches(messages, codec.decode_vector3_stamped_batch, f"/{aircraft}/cmd")
+        commands[aircraft] = CommandTrack(_joined(batches, "stamps_s").tolist(), _rows(_joined(batches, "vector")))
     diagnostics: dict[str, dict[str, str]] = {}
     for msg in _decoded_each(payloads["diagnostics"], codec.decode_diagnostic_array, "an aircraft's diagnostics"):
         for status in msg.status:
@@ -176,17 +176,17 @@ def _route(path: Path, schema, channel, documented: dict[str, str], payloads: di
     return topic, payloads["diagnostics"] if leaf == "diagnostics" else payloads[leaf][aircraft]
 
 
-def _odometry(payloads: list[bytes], topic: str) -> list[codec.OdometryBatch]:
-    """A topic's Odometry messages as batches, in order. An aircraft's messages share one layout
+def _batches(payloads: list[bytes], decode_batch, topic: str) -> list:
+    """A topic's messages as codec batches, in order. An aircraft's messages share one layout
     (fixed frame ids) and make one batch; a topic whose messages do not (a foreign publisher's
     frame ids) is read a message at a time."""
     try:
-        return [codec.decode_odometry_batch(payloads)]
+        return [decode_batch(payloads)]
     except codec.CodecError:
-        return _decoded_each([[p] for p in payloads], codec.decode_odometry_batch, topic)
+        return _decoded_each([[p] for p in payloads], decode_batch, topic)
 
 
-def _joined(batches: list[codec.OdometryBatch], name: str) -> np.ndarray:
+def _joined(batches: list, name: str) -> np.ndarray:
     return np.concatenate([getattr(batch, name) for batch in batches])
 
 
@@ -194,7 +194,7 @@ def _states(payloads: list[bytes], topic: str) -> tuple[np.ndarray, np.ndarray, 
     """(stamps (s), positions, world-frame velocities): each velocity the body-frame twist rotated
     by its attitude as `uav_sim_node.wire.world_velocity` does, in one stacked matmul (the same
     3×3 product per row, hence the same rounding)."""
-    batches = _odometry(payloads, topic)
+    batches = _batches(payloads, codec.decode_odometry_batch, topic)
     x, y, z, w = _joined(batches, "orientation_xyzw").T
     rotations = np.ascontiguousarray(np.moveaxis(rotation_from_quaternion(x, y, z, w), -1, 0))
     body_mps = _joined(batches, "linear_velocity_mps")

@@ -99,15 +99,22 @@ def state(t_s: float, x_m: float, aircraft: str = "uav1"):
     return wire.odometry(aircraft, t_s, (x_m, 2.0, 100.0), (12.0, 1.0, 0.5), 0.1, 0.05, 0.3 + x_m)
 
 
+def command_in(frame_id: str):
+    msg = wire.command_message(0.03, (0.3, 13.0, 100.0))
+    msg.header.frame_id = frame_id
+    return msg
+
+
 def test_log_time_order_ties_and_foreign_frame_ids_read_as_mcap_orders_them(tmp_path):
     """Written out of log-time order, with ties in log time (kept in file order by mcap) and in
     stamps (of which `track_arrays` keeps the first); one state on /uav1/state with another
-    aircraft's frame ids (a foreign publisher's): that topic is read a message at a time."""
+    aircraft's frame ids and one command in another frame (a foreign publisher's): those topics
+    are read a message at a time."""
     messages = [("/uav1/state", 3_000, state(0.06, 3.0)), ("/uav1/state", 1_000, state(0.02, 1.0)),
                 ("/uav1/state", 2_000, state(0.04, 2.0)), ("/uav1/state", 2_000, state(0.04, 2.5, aircraft="uav9")),
                 ("/uav2/state", 2_000, state(0.04, 7.0, aircraft="uav2")), ("/uav1/broadcast", 5_000, state(0.1, 1.0)),
                 ("/uav1/broadcast", 4_000, state(0.08, 1.0)), ("/uav2/cmd", 2_000, wire.command_message(0.04, (0.1, 12.0, 100.0))),
-                ("/uav2/cmd", 1_000, wire.command_message(0.02, (0.2, 12.5, 100.0))),
+                ("/uav2/cmd", 1_000, wire.command_message(0.02, (0.2, 12.5, 100.0))), ("/uav2/cmd", 1_500, command_in("map")),
                 ("/uav1/diagnostics", 2_000, wire.diagnostics_message(0.04, {"uav1/event_comm": {"events": 3}})),
                 ("/uav2/diagnostics", 2_000, wire.diagnostics_message(0.04, {"uav1/event_comm": {"events": 4}})),
                 ("/uav1/diagnostics", 1_000, wire.diagnostics_message(0.02, {"uav1/event_comm": {"events": 5}})),

@@ -433,3 +433,33 @@ def test_covariance_as_its_36_floats():
 def test_values_a_message_cannot_carry_are_named(encode, value, field):
     with pytest.raises(CodecError, match=field):
         encode(value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(frame_id=texts, rows=st.lists(st.tuples(times, vector3s), min_size=1, max_size=8))
+def test_vector3_stamped_batch_equals_rclpy_message_by_message(frame_id, rows):
+    sent = [RosVector3Stamped(header=ros_header(Header(stamp, frame_id))) for stamp, _ in rows]
+    recorded = []
+    for i, (msg, (_, vector)) in enumerate(zip(sent, rows)):  # padding garbled, unlike message to message
+        msg.vector.x, msg.vector.y, msg.vector.z = vector
+        data = np.frombuffer(serialize_message(msg), np.uint8).copy()
+        data[~meaningful_bytes(msg)] = i + 1
+        recorded.append(data.tobytes())
+    batch = codec.decode_vector3_stamped_batch(recorded)
+    assert (batch.frame_id, len(batch)) == (frame_id, len(sent))
+    for i, data in enumerate(recorded):
+        msg = deserialize_message(data, RosVector3Stamped)
+        assert (int(batch.sec[i]), int(batch.nanosec[i])) == (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        assert bits(tuple(batch.vector[i].tolist())) == bits((msg.vector.x, msg.vector.y, msg.vector.z))
+        assert bits(float(batch.stamps_s[i])) == bits(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+
+
+def test_vector3_stamped_batch_needs_one_layout():
+    one = Vector3Stamped(Header(Time(1, 0), "world"), (1.0, 2.0, 3.0))
+    messages = [codec.encode_vector3_stamped(one)] * 3
+    with pytest.raises(CodecError, match="Vector3Stamped batch: message 2 has another encapsulation or another frame id"):
+        codec.decode_vector3_stamped_batch(messages[:2] + [codec.encode_vector3_stamped(one._replace(header=Header(Time(1, 0), "wOrld")))])
+    with pytest.raises(CodecError, match="message 1 has a length other"):
+        codec.decode_vector3_stamped_batch(messages[:1] + [codec.encode_vector3_stamped(one._replace(header=Header(Time(1, 0), "world/abcdefgh")))])
+    with pytest.raises(CodecError, match="no messages"):
+        codec.decode_vector3_stamped_batch([])
