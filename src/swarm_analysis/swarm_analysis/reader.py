@@ -6,17 +6,17 @@ names it used in its facts (`topic_names`), and they are mapped back.
 Everything downstream is computed from the MCAP alone: the recorder's counts are what crossed
 the wire, the aircraft's last diagnostics are their own counters.
 
-The file is read once with mcap's reader, no message decoder: every topic is counted, and only the
-aircraft topics the analysis reads (`DECODED_TYPES`) are decoded, straight from their CDR bytes
-with `uav_sim_node.codec`: states, broadcasts and commands a topic at a time as numpy arrays. Messages are
-taken in log-time order, ties in file order: the order of mcap's `log_time_order=True`.
+The file is read once with mcap's reader and no message decoder: every topic is counted, and only
+the aircraft topics the analysis reads (`DECODED_TYPES`) are decoded, straight from their CDR
+bytes with `uav_sim_node.codec` (states, broadcasts and commands a topic at a time as numpy
+arrays). Messages are taken in mcap's log-time order (`log_time_order=True`): ties in file order.
+The numbers are those of mcap_ros2's decoder, bit for bit (test_reader checks it).
 """
 from __future__ import annotations
 
 import json
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
-from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -192,8 +192,9 @@ def _joined(batches: list, name: str) -> np.ndarray:
 
 def _states(payloads: list[bytes], topic: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(stamps (s), positions, world-frame velocities): each velocity the body-frame twist rotated
-    by its attitude as `uav_sim_node.wire.world_velocity` does, in one stacked matmul (the same
-    3×3 product per row, hence the same rounding)."""
+    by its attitude as `uav_sim_node.wire.world_velocity` does, in one stacked matmul: numpy
+    computes each row's 3×3 product as that function's matmul does, hence with the same rounding
+    (summed by hand or with einsum, a third of the components differ in the last bits)."""
     batches = _batches(payloads, codec.decode_odometry_batch, topic)
     x, y, z, w = _joined(batches, "orientation_xyzw").T
     rotations = np.ascontiguousarray(np.moveaxis(rotation_from_quaternion(x, y, z, w), -1, 0))
