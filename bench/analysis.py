@@ -7,7 +7,7 @@ The recording: RUN_DIR, or a fresh in-process run of ros_ws/config/default.yaml 
 order alternates between the two code trees, so both see the same load on the two shared cores:
 - `stats` wall time: `python -m swarm_analysis.cli stats RUN` as a subprocess, interpreter start and
   imports included, for this tree and SRC_ROOT's (a checkout of the code before the codec reader,
-  e.g. /work/main at the commit before; without --before only this tree is timed). The two outputs
+  e.g. a worktree at the commit before; without --before only this tree is timed). The two outputs
   must be byte-identical;
 - `run_stats(RUN)` alone, timed inside a subprocess of each tree after its imports (and one warm-up
   call): messages/s = the recording's messages over that wall time;
