@@ -216,7 +216,7 @@ def dds_row(name: str, method: str, row: str, text: str, kill_s: float) -> dict:
             "min_separation_m": stats.min_separation_m, "broadcasts_sent": sent, "broadcasts_recorded": recorded,
             "killed_broadcasts_recorded": None if row != "kill" else stats.aircraft[KILLED].broadcasts,
             "clean_exits": clean, "launcher_exit": result.returncode, "declared_lost": "lost: no acknowledgement" in clock_log,
-            "tracking_rms_m": pooled, "run_dir": str(run), "wall_s": wall_s}
+            "tracking_rms_m": pooled, "run": run.name, "wall_s": wall_s}
 
 
 # ----------------------------------------------------------------------------- the claim
