@@ -24,12 +24,17 @@ PAPER002_SCENARIO = REPO / "ros_ws" / "config" / "paper002_threats.yaml"
 BIN = Path(sys.executable).parent
 
 
+NO_PROBE = {"UAVSWARM_PROBE_S": "0"}
+"""The launcher's foreign-node probe (3 s a run) is off in the tests' launches: each runs on a domain
+claimed for it alone, and tests/test_discovery_hygiene.py probes on purpose (`--probe`)."""
+
+
 @pytest.fixture
 def dds_env():
     """Environment for DDS processes: localhost discovery, a domain of this test's own."""
     domain = claim(os.getpid())
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain),
-               UAVSWARM_PYTHON=sys.executable, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}")
+               UAVSWARM_PYTHON=sys.executable, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", **NO_PROBE)
     try:
         yield env
     finally:
@@ -99,7 +104,8 @@ def recorded_swarm_run(out: Path, *args, timeout: float = 300) -> tuple[Path, su
     """One successful swarm.sh run into `out`, on a domain of its own with localhost discovery,
     every process it started killed afterwards: (its run directory, the launcher's result)."""
     domain = claim(os.getpid())
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), UAVSWARM_PYTHON=sys.executable,
+               **NO_PROBE)
     procs = Processes()
     try:
         result = run_swarm(procs, env, out, *args, timeout=timeout)

@@ -23,9 +23,9 @@
 # (Ctrl-C) or the timeout passes. Prints the recording's path and its summary; exits non-zero
 # when any aircraft process failed, naming each process that failed and how (exit status or
 # the signal that killed it). Process logs go to RUN_DIR/logs/.
-# Before anything starts, a probe listens on the domain for --probe S (default 3): ROS nodes it
-# finds were not started by this launcher, and it refuses the domain (exit 2), or with
-# --foreign warn says so and goes on. With ROS_SECURITY_ENABLE=true (ROS_SECURITY_* pass through
+# Before anything starts, a probe listens on the domain for --probe S (default 3, or
+# $UAVSWARM_PROBE_S; 0: no probe): ROS nodes it finds were not started by this launcher, and it
+# refuses the domain (exit 2), or with --foreign warn says so and goes on. With ROS_SECURITY_ENABLE=true (ROS_SECURITY_* pass through
 # to every process) each process gets the enclave of its own name (NS/recorder, NS/clock, NS/planner, NS/foxglove_bridge, NS/uavK)
 # and the launcher first checks the keystore holds them and the middleware has DDS Security; if
 # not it exits 2 naming the cause (the PyPI wheels' Fast DDS has no security plugins).
@@ -40,7 +40,7 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
-namespace="" ros_args=() foreign=refuse probe_s=3 settle_s=10
+namespace="" ros_args=() foreign=refuse probe_s=${UAVSWARM_PROBE_S:-3} settle_s=10
 foxglove_port="" foxglove_host=127.0.0.1
 usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
@@ -131,8 +131,10 @@ refuse_start() {  # message: nothing was started; leave no run directory behind
   [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
   exit 2
 }
-preflight_err=$(mktemp)
-foreign_nodes=$("$PY" -m uav_sim_node.nodes.preflight --probe-s "$probe_s" "${enclaves[@]}" 2>"$preflight_err"); preflight=$?
+preflight_err=$(mktemp) preflight=0
+if [ $secured -eq 1 ] || [ "$(awk -v s="$probe_s" 'BEGIN { print (s > 0) }')" = 1 ]; then
+  foreign_nodes=$("$PY" -m uav_sim_node.nodes.preflight --probe-s "$probe_s" "${enclaves[@]}" 2>"$preflight_err"); preflight=$?
+fi
 preflight_cause=$(sed -n 's/^security: //p' "$preflight_err"); rm -f "$preflight_err"
 case $preflight in
   0) ;;
