@@ -118,6 +118,13 @@ class HostedRun:
     multicast_dropped: dict[str, int] = field(default_factory=dict)
 
 
+PATIENCE_MARGIN_S = 30.0
+"""A partitioned run raises the clock's lost timeout (`faults.lost_after_s`, 5 s by default) to the
+cut's length plus this: resuming after the link returns takes up to a Fast DDS heartbeat period (3 s)
+and more on a loaded machine. With the default, a cut longer than 5 s makes the clock declare the
+cut aircraft lost and go on without it."""
+
+
 def wait_for_line(path: Path, text: str, deadline_s: float) -> None:
     """Until `text` appears in the file at `path` or the monotonic deadline passes (then the run
     goes on, and what the witness missed shows in the test's counts)."""
@@ -153,6 +160,8 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
                                 "mixed_peers": (by_static_peers, by_profile)[i % 2]}[discovery]
                       for i, service in enumerate(commands)}
             overrides = {"duration": duration_s, "discovery_timeout": discovery_timeout_s}
+            if partition is not None:  # a cut is a pause only while the clock's patience outlasts it
+                overrides["faults"] = f"lost_after_s={partition.length_s + PATIENCE_MARGIN_S}"
             if scenario is not None:
                 overrides["scenario"] = scenario
             if roster:

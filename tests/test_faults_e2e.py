@@ -111,12 +111,12 @@ def test_a_killed_aircraft_is_declared_lost_and_the_others_finish(tmp_path, proc
 
 def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, dds_env):
     launcher = processes.start(["bash", HERE.parent / "ros_ws" / "launch" / "swarm.sh", "--scenario", DEFAULT_SCENARIO, "--mode", "lockstep",
-                                "--duration", "20", "--trigger", "periodic", "--out", tmp_path / "ls",
+                                "--duration", "60", "--trigger", "periodic", "--out", tmp_path / "ls",
                                 "--foreign", "warn"],  # the intruder is a foreign node on purpose: the preflight would refuse the domain
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # uav1's out-neighbours (ring of two in-neighbours: uav2, uav3) and the recorder
     intruder = processes.start([sys.executable, HERE / "foreign_writer.py", "--sender", "uav1", "--subscribers", "3", "--copies", "3",
-                                "--linger", "3"],
+                                "--linger", "1"],  # gone well before the 60 s run (3000 steps) ends: the graph check drops it
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     sent_out, sent_err = intruder.communicate(timeout=120)
     assert intruder.returncode == 0, sent_err
@@ -138,7 +138,7 @@ def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, 
     assert max(seen) == 1 and seen[-1] == 0
     # the recorder keeps the run's own broadcasts only: the recording is the in-process run's, broadcasts included
     assert int(read_metadata(run)["uavswarm.result"]["foreign_broadcasts"]) == sum(expected.values())
-    distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "20", "--trigger", "periodic"))
+    distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "60", "--trigger", "periodic"))
     assert_equal_runs(distributed, local, list(local))
 
 
