@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from . import paper000
-from .report import AVOIDANCE_NAMES
+from .report import AVOIDANCE_NAMES, pair_metric_columns
 from .results import RunStats
 from .tables import Column, fmt, render
 
@@ -147,13 +147,7 @@ TABLE1_COLUMNS = (
     Column("method", lambda x: AVOIDANCE_NAMES.get(x.method, x.method), width=14, left=True),
     Column("source", lambda x: "paper" if x.source == "paper" else "ours", width=8, left=True),
     Column("pair", lambda x: x.pair, width=11, left=True),
-    Column("I_course rad*s", lambda x: x.integral_course_rad_s, ".2f", 16),
-    Column("I_path m*s", lambda x: x.integral_path_m_s, ".1f", 12),
-    Column("U", lambda x: x.control_effort, ".2f", 9),
-    Column("chi_sum rad", lambda x: x.chi_sum_rad, ".2f", 13),
-    Column("max|chi| rad", lambda x: x.max_course_deviation_rad, ".2f", 14),
-    Column("max|chi_c| rad", lambda x: x.max_command_deviation_rad, ".2f", 16),
-    Column("min d m", lambda x: x.min_distance_m, ".2f", 9),
+    *pair_metric_columns("U", 9),
     Column("re-form s", lambda x: x.time_to_reform_s, ".2f", 11),
 )
 

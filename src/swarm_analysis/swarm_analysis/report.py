@@ -96,6 +96,21 @@ def format_avoidance(s: RunStats) -> list[str]:
     ]
 
 
+def pair_metric_columns(effort_header: str, effort_width: int) -> tuple[Column, ...]:
+    """Paper 000's Table 1 metrics of a pair, for any row with their fields (a run's pair, a Table 1
+    line): I_course, I_path, U (under `effort_header`), χ_sum, the flown and commanded course
+    deviations, the closest distance."""
+    return (
+        Column("I_course rad*s", lambda p: p.integral_course_rad_s, ".2f", 16),
+        Column("I_path m*s", lambda p: p.integral_path_m_s, ".1f", 12),
+        Column(effort_header, lambda p: p.control_effort, ".2f", effort_width),
+        Column("chi_sum rad", lambda p: p.chi_sum_rad, ".2f", 13),
+        Column("max|chi| rad", lambda p: p.max_course_deviation_rad, ".2f", 14),
+        Column("max|chi_c| rad", lambda p: p.max_command_deviation_rad, ".2f", 16),
+        Column("min d m", lambda p: p.min_distance_m, ".2f", 9),
+    )
+
+
 PAIR_COLUMNS = (
     Column("pair", lambda p: p.name, width=11, left=True),
     Column("start", lambda p: "behind" if p.started_behind else "ahead", width=8, left=True),
@@ -103,13 +118,7 @@ PAIR_COLUMNS = (
     Column("swaps", lambda p: p.order_changes, "d", 7),
     Column("avoid s", lambda p: p.avoiding_s, ".2f", 9),
     Column("window s", lambda p: p.window_s and f"{p.window_s[0]:.2f}-{p.window_s[1]:.2f}", width=14),
-    Column("I_course rad*s", lambda p: p.integral_course_rad_s, ".2f", 16),
-    Column("I_path m*s", lambda p: p.integral_path_m_s, ".1f", 12),
-    Column("U rad*s^2", lambda p: p.control_effort, ".2f", 11),
-    Column("chi_sum rad", lambda p: p.chi_sum_rad, ".2f", 13),
-    Column("max|chi| rad", lambda p: p.max_course_deviation_rad, ".2f", 14),
-    Column("max|chi_c| rad", lambda p: p.max_command_deviation_rad, ".2f", 16),
-    Column("min d m", lambda p: p.min_distance_m, ".2f", 9),
+    *pair_metric_columns("U rad*s^2", 11),
     Column("at t s", lambda p: p.min_distance_t_s, ".2f", 8),
 )
 PAPER000_LEGEND = ("pairs: i (required ahead by the target) - i+1; window: from the pair's first avoiding sample until both are back "
