@@ -330,41 +330,40 @@ def _pair_series(s: RunStats):
     return f.times_s, distance, oriented_ordering_m2(f.positions_m[:, i], f.positions_m[:, j], centre, direction), pair
 
 
-def _paper000_pair_distance(circular, out_dir: Path) -> Path:
-    """paper000_pair_distance.png (Fig. 6): the followed pair's distance over time, a line per run, d_o dashed."""
+def _paper000_pair_figure(circular, out_dir: Path, name: str, series, threshold_of, threshold_label: str,
+                          ylabel: str, title: str, zero_line: bool = False) -> Path:
+    """One of the followed pair's time series (`series`: 1 distance, 2 oriented T_prod, of
+    `_pair_series`), a line per run, the scenario's threshold (`threshold_of` its paper-000 field) dashed."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 4))
     for s, label in circular:
-        t, distance, _, pair = _pair_series(s)
-        ax.plot(t, distance, linewidth=1.0, label=f"{label} ({pair.name})")
-    danger = next((s.paper000.danger_radius_m for s, _ in circular if s.paper000.danger_radius_m is not None), None)
-    if danger is not None:
-        ax.axhline(danger, color="k", linestyle="--", linewidth=0.8, label="d_o")
+        values = _pair_series(s)
+        ax.plot(values[0], values[series], linewidth=1.0, label=f"{label} ({values[3].name})")
+    threshold = next((threshold_of(s.paper000) for s, _ in circular if threshold_of(s.paper000) is not None), None)
+    if threshold is not None:
+        ax.axhline(threshold, color="k", linestyle="--", linewidth=0.8, label=threshold_label)
+    if zero_line:
+        ax.axhline(0.0, color="0.5", linewidth=0.6)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("distance (m)")
-    ax.set_title("Distance between UAV i and UAV i+1 (paper 000 Fig. 6)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.legend(fontsize="small")
     fig.tight_layout()
-    return save(fig, out_dir / "paper000_pair_distance.png")
+    return save(fig, out_dir / name)
+
+
+def _paper000_pair_distance(circular, out_dir: Path) -> Path:
+    """paper000_pair_distance.png (Fig. 6): the followed pair's distance over time, a line per run, d_o dashed."""
+    return _paper000_pair_figure(circular, out_dir, "paper000_pair_distance.png", 1, lambda p: p.danger_radius_m, "d_o",
+                                 "distance (m)", "Distance between UAV i and UAV i+1 (paper 000 Fig. 6)")
 
 
 def _paper000_ordering(circular, out_dir: Path) -> Path:
     """paper000_tprod.png (Fig. 7): the followed pair's oriented T_prod (> 0: i ahead), T_tresh dashed."""
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4))
-    for s, label in circular:
-        t, _, ordering, pair = _pair_series(s)
-        ax.plot(t, ordering, linewidth=1.0, label=f"{label} ({pair.name})")
-    threshold = next((s.paper000.overtake_threshold_m2 for s, _ in circular if s.paper000.overtake_threshold_m2 is not None), None)
-    if threshold is not None:
-        ax.axhline(threshold, color="k", linestyle="--", linewidth=0.8, label="T_tresh")
-    ax.axhline(0.0, color="0.5", linewidth=0.6)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("T_prod, oriented (m^2)")
-    ax.set_title("Triple product T_prod of (i, i+1); its sign change is the overtaking (paper 000 Fig. 7)")
-    ax.legend(fontsize="small")
-    fig.tight_layout()
-    return save(fig, out_dir / "paper000_tprod.png")
+    return _paper000_pair_figure(circular, out_dir, "paper000_tprod.png", 2, lambda p: p.overtake_threshold_m2, "T_tresh",
+                                 "T_prod, oriented (m^2)",
+                                 "Triple product T_prod of (i, i+1); its sign change is the overtaking (paper 000 Fig. 7)",
+                                 zero_line=True)
 
 
 def _paper000_commands(circular, out_dir: Path) -> Path:
