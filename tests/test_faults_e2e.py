@@ -116,7 +116,7 @@ def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, 
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # uav1's out-neighbours (ring of two in-neighbours: uav2, uav3) and the recorder
     intruder = processes.start([sys.executable, HERE / "foreign_writer.py", "--sender", "uav1", "--subscribers", "3", "--copies", "3",
-                                "--linger", "1"],  # gone well before the 60 s run (3000 steps) ends: the graph check drops it
+                                "--linger", "3"],  # alive after step 0: the run's diagnostics see it
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     sent_out, sent_err = intruder.communicate(timeout=120)
     assert intruder.returncode == 0, sent_err
@@ -133,9 +133,10 @@ def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, 
         assert rejected == expected, receiver
     for bystander in ("uav1", "uav4"):
         assert all(int(comm[bystander][f"rejected_{r}"]) == 0 for r in wire.BROADCAST_REJECTIONS)
-    # the ROS graph shows the intruder's writer while it lingers; gone at the end
+    # the ROS graph shows the intruder's writer while it lingers (whether it has gone before the run
+    # ends depends on the run's wall time, which the test does not control: not asserted)
     seen = [int(s["foreign_writers"]) for s in statuses(run, "/timing")["uav2"]]
-    assert max(seen) == 1 and seen[-1] == 0
+    assert max(seen) == 1
     # the recorder keeps the run's own broadcasts only: the recording is the in-process run's, broadcasts included
     assert int(read_metadata(run)["uavswarm.result"]["foreign_broadcasts"]) == sum(expected.values())
     distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "60", "--trigger", "periodic"))
