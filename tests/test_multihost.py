@@ -27,7 +27,7 @@ from uav_sim_node.scenario import load
 
 pytestmark = [pytest.mark.dds, pytest.mark.skipif(bool(reason := unavailable_reason()), reason=reason or "")]
 
-PARTITION_DURATION_S = 12.0
+PARTITION_DURATION_S = 60.0  # 3000 steps: still running 2 s after the start on an idle machine (600 steps took < 2 s)
 PARTITION_S = 3.0
 SETTLE_S = 0.5
 """After the cut, what was already on its way (an ack in a socket buffer, a tick in flight) may
