@@ -87,3 +87,28 @@ def test_a_signalled_recorder_always_records_how_it_ended(tmp_path, dds_env, pro
         facts = read_metadata(out)["uavswarm.result"]
         assert facts["end"] == f"signal {signal.Signals(signum).name}" and facts["interrupted"] == "true", (facts, err)
         assert "Traceback" not in err, err
+
+
+HUNG_TEARDOWN = r'''
+import sys, time
+from uav_sim_node.nodes.runtime import node_session
+with node_session("teardown_probe", []) as session:
+    session.node.destroy_node = lambda: time.sleep(120)  # the teardown hangs for good
+    session.exit_status = int(sys.argv[1])
+print("left the session")
+'''
+
+
+def test_a_teardown_that_hangs_ends_with_the_runs_exit_status(tmp_path, dds_env):
+    """A process whose rclpy teardown never returns still exits, with the status it had when the
+    session ended, soon after TEARDOWN_TIMEOUT_S and long before the hang would end."""
+    from uav_sim_node.nodes.runtime import TEARDOWN_TIMEOUT_S
+
+    probe = tmp_path / "probe.py"
+    probe.write_text(HUNG_TEARDOWN)
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, probe, "7"], env=dds_env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 7, done.stderr
+    assert "teardown did not finish" in done.stderr
+    assert "left the session" not in done.stdout  # it exited from inside the teardown
+    assert time.monotonic() - start < TEARDOWN_TIMEOUT_S + 30.0  # start-up included; the hang is 120 s

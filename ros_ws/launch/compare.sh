@@ -32,11 +32,11 @@ IFS=, read -r -a choices <<< "$values"
 [ ${#choices[@]} -ge 2 ] || { echo "compare.sh: --values '$values': expected at least two, comma-separated" >&2; exit 2; }
 [ -n "$out" ] || out="runs/compare_${vary}_$(date +%Y%m%d-%H%M%S)_$$"
 
+mkdir -p "$out" || { echo "compare.sh: --out '$out': cannot create the directory" >&2; exit 2; }
 status=0 runs=()
 for value in "${choices[@]}"; do
-  bash "$here/swarm.sh" "${pass[@]}" "--$vary" "$value" --out "$out" --name "$value" >"$out.$value.log" 2>&1
+  bash "$here/swarm.sh" "${pass[@]}" "--$vary" "$value" --out "$out" --name "$value" >"$out/$value.summary.txt" 2>&1
   rc=$?
-  mkdir -p "$out" && mv "$out.$value.log" "$out/$value.summary.txt" 2>/dev/null
   runs+=("$out/$value")
   if [ $rc -ne 0 ]; then
     echo "compare.sh: the $vary=$value run failed (exit $rc, see $out/$value.summary.txt)" >&2

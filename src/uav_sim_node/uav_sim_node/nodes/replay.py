@@ -220,17 +220,22 @@ def main(args, ros_argv: list[str] = ()) -> int:
     except (ReplayError, RecordingError, FileNotFoundError) as err:
         print(f"replay: error: {err}", file=sys.stderr)
         return EXIT_INVALID
-    status = EXIT_OK
     with node_session("replay", list(ros_argv)) as session:
-        replayer = Replayer(session, classes, rate)
-        try:
-            if not replayer.wait_for_subscribers(wait_n):
-                session.logger.error(f"fewer than {wait_n} subscriber(s) after {WAIT_TIMEOUT_S:g} s on "
-                                     f"{', '.join(replayer.lacking(wait_n))}; nothing sent")
-                return EXIT_NO_SUBSCRIBERS
-            replayer.play(head, stream)
-            replayer.flush()
-        except Interrupted:
-            status = EXIT_INTERRUPTED
-        session.logger.info(replayer.summary(status == EXIT_INTERRUPTED))
+        session.exit_status = _replay(Replayer(session, classes, rate), wait_n, head, stream)
+    return session.exit_status
+
+
+def _replay(replayer: Replayer, wait_n: int, head, stream) -> int:
+    logger = replayer.session.logger
+    status = EXIT_OK
+    try:
+        if not replayer.wait_for_subscribers(wait_n):
+            logger.error(f"fewer than {wait_n} subscriber(s) after {WAIT_TIMEOUT_S:g} s on "
+                         f"{', '.join(replayer.lacking(wait_n))}; nothing sent")
+            return EXIT_NO_SUBSCRIBERS
+        replayer.play(head, stream)
+        replayer.flush()
+    except Interrupted:
+        status = EXIT_INTERRUPTED
+    logger.info(replayer.summary(status == EXIT_INTERRUPTED))
     return status

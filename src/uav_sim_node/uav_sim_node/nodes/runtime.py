@@ -29,6 +29,7 @@ LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=R
 """What is published once and must reach late joiners too (the planner's routes and markers)."""
 POLL_S = 0.05
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
+TEARDOWN_TIMEOUT_S = 3.0
 
 
 class Interrupted(Exception):
@@ -54,6 +55,9 @@ class NodeSession:
         self.node = node
         self.executor = executor
         self.signal: Optional[str] = None
+        self.exit_status = EXIT_FAILED
+        """What the process exits with if its teardown hangs (`teardown_watchdog`): the caller sets
+        it to its result before leaving the session; a failure until then."""
 
     @property
     def logger(self):
@@ -110,12 +114,39 @@ def node_session(name: str, ros_argv: list[str], namespace: str = "") -> Iterato
     try:
         yield session
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        if context.ok():
-            rclpy.shutdown(context=context)
+        with teardown_watchdog(session):
+            executor.shutdown()
+            node.destroy_node()
+            if context.ok():
+                rclpy.shutdown(context=context)
         for s, handler in previous.items():
             signal.signal(s, handler)
+
+
+@contextmanager
+def teardown_watchdog(session: NodeSession, timeout_s: float = TEARDOWN_TIMEOUT_S) -> Iterator[None]:
+    """Exit the process with `session.exit_status` if the teardown inside has not returned
+    within `timeout_s`. Measured: about one aircraft exit in forty hung in this teardown for good
+    after its run had completed (all its messages acknowledged, its log written), and the launcher
+    then had to kill it and report the run failed. Everything a run produces is durable before
+    the teardown starts, so cutting it short loses nothing; peers see the participant leave by
+    its lease expiring instead of by its goodbye."""
+    import sys
+    import threading
+
+    def give_up() -> None:
+        session.logger.warning(f"teardown did not finish within {timeout_s:g} s: exiting without it")
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(session.exit_status)
+
+    watchdog = threading.Timer(timeout_s, give_up)
+    watchdog.daemon = True
+    watchdog.start()
+    try:
+        yield
+    finally:
+        watchdog.cancel()
 
 
 def matched(publishers: dict, subscriptions: dict) -> bool:
@@ -166,27 +197,32 @@ def node_main(name: str, argv: Optional[list[str]], add_arguments: Callable, run
     import argparse
     import sys
 
-    from ..scenario import ScenarioError
-
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = argparse.ArgumentParser(prog=f"uavswarm-{name}", description=f"the {name} process of a uavswarm run "
                                      "(ROS 2 arguments after --ros-args)")
     add_arguments(parser)
     args = parser.parse_args(split_ros_args(argv))
     with node_session(name, argv, namespace_of(args, argv)) as session:
-        try:
-            scenario = scenario_from_parameters(session, args)
-        except ScenarioError as err:
-            session.logger.error(f"invalid input: {err}")
-            return EXIT_INVALID
-        try:
-            return run(session, args, scenario)
-        except Interrupted as err:
-            session.logger.info(f"stopped by {err}")
-            return EXIT_INTERRUPTED
-        except TimeoutError as err:
-            session.logger.error(str(err))
-            return EXIT_FAILED
+        session.exit_status = _run_node(session, args, run)
+    return session.exit_status
+
+
+def _run_node(session: NodeSession, args, run: Callable) -> int:
+    from ..scenario import ScenarioError
+
+    try:
+        scenario = scenario_from_parameters(session, args)
+    except ScenarioError as err:
+        session.logger.error(f"invalid input: {err}")
+        return EXIT_INVALID
+    try:
+        return run(session, args, scenario)
+    except Interrupted as err:
+        session.logger.info(f"stopped by {err}")
+        return EXIT_INTERRUPTED
+    except TimeoutError as err:
+        session.logger.error(str(err))
+        return EXIT_FAILED
 
 
 def scenario_from_parameters(session: NodeSession, args):
