@@ -1,0 +1,37 @@
+"""What bench/safety_qp.py and bench/safety_qp_cone.py time with: a call's wall time, medians and
+p99 in µs, and the Robotarium's way of calling cvxopt (the centralised baseline)."""
+from __future__ import annotations
+
+import time
+
+import cvxopt
+import numpy as np
+from cvxopt import solvers
+
+ROBOTARIUM_CVXOPT = dict(show_progress=False, reltol=1e-2, feastol=1e-2, maxiters=50)
+CVXOPT_DEFAULTS = dict(show_progress=False)
+
+
+def summary_us(times_s) -> dict:
+    times_us = 1e6 * np.asarray(times_s)
+    return {"median_us": float(np.median(times_us)), "p99_us": float(np.percentile(times_us, 99)),
+            "calls": int(len(times_us))}
+
+
+def timed(call, *args):
+    start = time.perf_counter()
+    result = call(*args)
+    return time.perf_counter() - start, result
+
+
+def cvxopt_matrices(v_d: np.ndarray, g_matrix: np.ndarray, h_vector: np.ndarray) -> tuple:
+    """The Robotarium's arguments: P = sparse 2I, q = −2 v_d, G dense, h, for G v ≤ h."""
+    n = v_d.size
+    return (cvxopt.spmatrix(2.0, range(n), range(n)), cvxopt.matrix(-2.0 * v_d.ravel()), cvxopt.matrix(g_matrix),
+            cvxopt.matrix(h_vector))
+
+
+def cvxopt_solve(matrices: tuple, options: dict) -> str:
+    solvers.options.clear()
+    solvers.options.update(options)
+    return solvers.qp(*matrices)["status"]
