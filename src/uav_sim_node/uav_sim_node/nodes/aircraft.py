@@ -37,7 +37,6 @@ every aircraft's readiness, so no step is taken before every aircraft holds its 
 """
 from __future__ import annotations
 
-import sys
 import time
 
 import numpy as np
@@ -48,8 +47,8 @@ from ..lockstep import LockstepInbox, parse_tick
 from ..onboard import OnboardStack
 from ..scenario import Scenario, ScenarioError, add_arguments
 from ..topics import READY_STEP
-from .runtime import (EXIT_INVALID, LATCHED_QOS, SWARM_QOS, NodeSession, flush, matched, node_main, parameter_argument,
-                      swarm_namespace, topic_in)
+from .runtime import (EXIT_INVALID, LATCHED_QOS, SWARM_QOS, NodeSession, exit_process, flush, matched, node_main,
+                      parameter_argument, swarm_namespace, topic_in)
 
 REALTIME_LINGER_S = 0.5
 TOPIC_TYPES = {"state": wire.Odometry, "cmd": wire.Vector3Stamped, "diagnostics": wire.DiagnosticArray,
@@ -290,4 +289,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -16,14 +16,13 @@ they missed are in the clock's last log line.
 """
 from __future__ import annotations
 
-import sys
 import time
 
 from .. import wire
 from ..lockstep import LostWatch, tick_data
 from ..scenario import add_arguments
 from ..topics import READY_STEP
-from .runtime import SWARM_QOS, NodeSession, flush, node_main
+from .runtime import SWARM_QOS, NodeSession, exit_process, flush, node_main
 
 RECORDER = "recorder"
 RECORDER_WINDOW_STEPS = 10
@@ -126,4 +125,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import os
 import signal
-import sys
 import time
 from dataclasses import dataclass
 
 from .. import wire
 from ..scenario import add_arguments
-from .runtime import SWARM_QOS, NodeSession, node_main
+from .runtime import SWARM_QOS, NodeSession, exit_process, node_main
 
 
 @dataclass
@@ -107,4 +106,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -31,7 +31,6 @@ launcher stops it with the run.
 from __future__ import annotations
 
 import ipaddress
-import sys
 import time
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -41,7 +40,7 @@ from ..recording import msgdef_text
 from ..runner import run_topics
 from ..scenario import add_arguments
 from .recorder import resolved_names
-from .runtime import EXIT_INVALID, node_main
+from .runtime import EXIT_INVALID, exit_process, node_main
 
 DEFAULT_PORT = 8765
 LOOPBACK = "127.0.0.1"
@@ -143,4 +142,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -16,11 +16,10 @@ interrupted.
 """
 from __future__ import annotations
 
-import sys
 
 from .. import wire
 from ..scenario import ScenarioError, add_arguments
-from .runtime import EXIT_INVALID, LATCHED_QOS, NodeSession, flush, matched, node_main
+from .runtime import EXIT_INVALID, LATCHED_QOS, NodeSession, exit_process, flush, matched, node_main
 
 READERS_PER_ROUTE = 2
 """The aircraft that flies it and the recorder."""
@@ -80,4 +79,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

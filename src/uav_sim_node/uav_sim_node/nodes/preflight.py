@@ -22,7 +22,7 @@ import sys
 import time
 from pathlib import Path
 
-from .runtime import configure_environment
+from .runtime import configure_environment, exit_process
 
 EXIT_SECURITY, EXIT_FOREIGN = 3, 4
 PROBE_NAME = "uavswarm_preflight"
@@ -110,4 +110,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

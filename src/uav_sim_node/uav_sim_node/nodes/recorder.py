@@ -35,8 +35,8 @@ from ..recording import RecordingError, RunWriter
 from ..runner import run_facts, run_topics
 from ..scenario import add_arguments
 from ..topics import READY_STEP, planner_topics
-from .runtime import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, LATCHED_QOS, SWARM_QOS, Interrupted, NodeSession, flush, matched,
-                      node_main)
+from .runtime import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, LATCHED_QOS, SWARM_QOS, Interrupted, NodeSession,
+                      exit_process, flush, matched, node_main)
 
 REALTIME_SETTLE_S = 2.0
 START_DELAY_S = 0.5
@@ -296,4 +296,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    exit_process(main())

@@ -18,7 +18,7 @@ import os
 import signal
 import time
 from contextlib import contextmanager
-from typing import Callable, Iterable, Iterator, Optional
+from typing import Callable, Iterable, Iterator, NoReturn, Optional
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -126,11 +126,12 @@ def node_session(name: str, ros_argv: list[str], namespace: str = "") -> Iterato
 @contextmanager
 def teardown_watchdog(session: NodeSession, timeout_s: float = TEARDOWN_TIMEOUT_S) -> Iterator[None]:
     """Exit the process with `session.exit_status` if the teardown inside has not returned
-    within `timeout_s`. Measured: about one aircraft exit in forty hung in this teardown for good
-    after its run had completed (all its messages acknowledged, its log written), and the launcher
-    then had to kill it and report the run failed. Everything a run produces is durable before
-    the teardown starts, so cutting it short loses nothing; peers see the participant leave by
-    its lease expiring instead of by its goodbye."""
+    within `timeout_s`. Seen on loaded machines: processes still running seconds after their run
+    had completed, in the destruction of rclpy's objects (`exit_process` skips the part of it that
+    the interpreter's finalisation does; this bounds the part that the teardown does). Everything a
+    run produces is durable before the teardown starts, so cutting it short loses nothing; peers
+    see the participant leave by its lease expiring instead of by its goodbye. A teardown blocked
+    in native code that holds the GIL is beyond a Python thread: the launcher's grace period ends it."""
     import sys
     import threading
 
@@ -147,6 +148,21 @@ def teardown_watchdog(session: NodeSession, timeout_s: float = TEARDOWN_TIMEOUT_
         yield
     finally:
         watchdog.cancel()
+
+
+def exit_process(status: int) -> NoReturn:
+    """End a node process with `status`, skipping the interpreter's finalisation. Measured on
+    loaded machines: the final garbage collection, destroying rclpy's and Fast DDS's objects, took
+    seconds after a run had completed (py-spy: `gc_collect_main` in rclpy's destructors), long
+    enough for the launcher to find the process still running and kill it. Everything the process
+    produces is written, acknowledged and torn down in order before this (`node_session`)."""
+    import ctypes
+    import sys
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    ctypes.CDLL(None).fflush(None)  # the C streams rcutils logs to
+    os._exit(status)
 
 
 def matched(publishers: dict, subscriptions: dict) -> bool:
