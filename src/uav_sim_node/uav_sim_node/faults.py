@@ -34,9 +34,11 @@ from dataclasses import dataclass, field
 from typing import Annotated, Literal, Optional, Union
 
 import numpy as np
+import yaml
 from pydantic import Field
 
 from .config import AIRCRAFT_ID_PATTERN, Config
+from .config_errors import ScenarioError
 
 DRAWS_PER_MESSAGE = 5
 """drop-chain transition, loss, delay jitter, duplication, reordering: always drawn, all five."""
@@ -197,3 +199,39 @@ class FaultyDelivery:
         while self.queue and self.queue[0][0] <= k:
             out.append(heapq.heappop(self.queue)[2])
         return out
+
+
+def with_fault_overrides(section, overrides: str) -> dict:
+    """The file's `faults:` with `--faults` applied: `a.b=value` sets key b of mapping a (values
+    in YAML: numbers, `[...]` lists); `a=none` removes key a."""
+    merged = dict(section) if isinstance(section, dict) else {}
+    for item in _top_level_items(overrides):
+        key, sep, text = item.partition("=")
+        path = [k.strip() for k in key.split(".")]
+        if not sep or not all(path):
+            raise ScenarioError("--faults", item, "KEY=VALUE pairs separated by commas, keys of the faults: section (drop.probability=0.1)")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise ScenarioError(f"--faults {key}", text, "a YAML value") from None
+        node = merged
+        for name in path[:-1]:
+            child = node.get(name)
+            node[name] = dict(child) if isinstance(child, dict) else {}
+            node = node[name]
+        if value in (None, "none"):
+            node.pop(path[-1], None)
+        else:
+            node[path[-1]] = value
+    return merged
+
+
+def _top_level_items(text: str) -> list[str]:
+    """`text` split at the commas outside brackets and braces (YAML flow values keep theirs)."""
+    items, depth, start = [], 0, 0
+    for i, ch in enumerate(text):
+        depth += (ch in "[{") - (ch in "]}")
+        if ch == "," and depth == 0:
+            items.append(text[start:i])
+            start = i + 1
+    return items + [text[start:]]

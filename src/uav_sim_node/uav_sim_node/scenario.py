@@ -4,7 +4,7 @@ A file is a `ScenarioFile`, composed of the sections each package types for itse
 `formation:` and `guidance:` (formation_guidance), `communication:` (event_comm),
 `collision_avoidance:` and `obstacles:` (collision_avoidance), `models:`, `aircraft:`,
 `generate:` and `disturbance:` (this package's `config`), `planner:` (planner). This module only composes them,
-resolves the roster and cross-checks what no single section can see. An invalid file raises a
+resolves the roster and cross-checks what no single section can see (`scenario_checks`). An invalid file raises a
 `ScenarioError` naming the key, the bad value and what was expected; nothing downstream ever
 sees a half-valid scenario. `resolve(text, aircraft=N, duration_s=S, ...)` returns the frozen
 `Scenario` every process and runner builds from, so that all processes of a run, given the same
@@ -41,21 +41,20 @@ from pydantic import Field, ValidationError
 from collision_avoidance import METHODS, AvoidanceConfig, ObstacleConfig
 from collision_avoidance.config import CIRCULAR_METHODS, REFERENCE_CORRECTIONS
 from event_comm import POLICIES, Communication, CommunicationConfig
-from formation_guidance import unreached_from_pinned
 from formation_guidance.graph import theorem3_check
 from formation_guidance.config import (OBSERVER_TYPES, CircularFormationConfig, Formation, FormationChangeConfig, Guidance,
-                                       OrbitConfig, PathFollowingConfig, PlannedRoutesConfig, SlidingModeConfig,
-                                       observer_type)
-from formation_guidance.path_following import FollowingEnvelope
+                                       OrbitConfig, PlannedRoutesConfig, SlidingModeConfig, observer_type)
 from formation_guidance.references import Reference
 from planner import NoRouteError, Plan, plan_scenario
 from planner.config import PlannerConfig
 
-from .config import (AircraftConfig, Config, DisturbanceConfig, GenerateConfig, InitialStateConfig, KinematicModel, Model,
+from .config import (AircraftConfig, Config, DisturbanceConfig, GenerateConfig, InitialStateConfig, Model,
                      NoDisturbanceConfig, SixDofModel, check_disturbance)
 from .config_errors import ScenarioError, error_at, error_of, split_key
-from .faults import NO_FAULTS, FaultsConfig
+from .faults import NO_FAULTS, FaultsConfig, with_fault_overrides
 from .frames import velocity_from_course, yaw_to_course
+from .scenario_checks import (check_circular_formation, check_faults, check_observer_grid, check_overrides, check_planned_routes,
+                              check_route_sections, check_sliding_mode)
 
 
 class ScenarioFile(Config):
@@ -220,29 +219,29 @@ def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[floa
     `--trigger POLICY`, `--avoidance METHOD`, `--observer TYPE` and `--faults KEY=VALUE,...`
     (keys of the `faults:` section, dotted: `drop.probability=0.3,delay.fixed_s=0.05`; they
     replace the file's, and the whole section is validated again)."""
-    _check_overrides(aircraft, duration_s, trigger, avoidance, observer)
+    check_overrides(aircraft, duration_s, trigger, avoidance, observer)
     raw = parse(text)
     if faults:
-        raw = {**raw, "faults": _fault_overrides(raw.get("faults"), faults)}
+        raw = {**raw, "faults": with_fault_overrides(raw.get("faults"), faults)}
     file = validate(raw)
     duration = file.duration_s if duration_s is None else float(duration_s)
     if abs(duration / file.step_s - round(duration / file.step_s)) > 1e-6:
         raise ScenarioError("duration_s", duration, f"a whole number of steps of step_s = {file.step_s}")
-    _check_route_sections(file, raw)
+    check_route_sections(file, raw)
     roster = _roster(file, aircraft)
     ids = tuple(a.id for a in roster)
     communication = _section(raw, "communication", lambda: Communication.resolve(file.communication, ids, trigger))
     guidance = _guidance(file.guidance, observer)
     if file.planner is not None:
-        _check_planned_routes(file, roster, communication, _safety_distance(file, raw))
+        check_planned_routes(file, roster, communication, _safety_distance(file, raw))
     avoidance = _avoidance(file, raw, guidance, avoidance)
     if isinstance(guidance, SlidingModeConfig):
-        _check_sliding_mode(roster, communication)
-        _check_observer_grid(roster, guidance)
+        check_sliding_mode(roster, communication)
+        check_observer_grid(roster, guidance)
     if isinstance(guidance, CircularFormationConfig):
-        _check_circular_formation(file, raw, roster)
+        check_circular_formation(file, raw, roster)
     _section(raw, "disturbance", lambda: check_disturbance({a.model_name: a.model for a in roster}, file.disturbance))
-    _check_faults(file.faults, ids, duration)
+    check_faults(file.faults, ids, duration)
     return Scenario(file.name, text, duration, file.step_s, _safety_distance(file, raw), file.formation, roster, guidance,
                     communication, file.disturbance, tuple(file.obstacles), avoidance, file.planner, file.faults)
 
@@ -250,52 +249,6 @@ def resolve(text: str, aircraft: Optional[int] = None, duration_s: Optional[floa
 def load(path: Union[str, Path], aircraft: Optional[int] = None, duration_s: Optional[float] = None, trigger: Optional[str] = None,
          avoidance: Optional[str] = None, observer: Optional[str] = None, faults: Optional[str] = None) -> Scenario:
     return resolve(load_text(path), aircraft, duration_s, trigger, avoidance, observer, faults)
-
-
-def _fault_overrides(section, overrides: str) -> dict:
-    """The file's `faults:` with `--faults` applied: `a.b=value` sets key b of mapping a (values
-    in YAML: numbers, `[...]` lists); `a=none` removes key a."""
-    merged = dict(section) if isinstance(section, dict) else {}
-    for item in _top_level_items(overrides):
-        key, sep, text = item.partition("=")
-        path = [k.strip() for k in key.split(".")]
-        if not sep or not all(path):
-            raise ScenarioError("--faults", item, "KEY=VALUE pairs separated by commas, keys of the faults: section (drop.probability=0.1)")
-        try:
-            value = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise ScenarioError(f"--faults {key}", text, "a YAML value") from None
-        node = merged
-        for name in path[:-1]:
-            child = node.get(name)
-            node[name] = dict(child) if isinstance(child, dict) else {}
-            node = node[name]
-        if value in (None, "none"):
-            node.pop(path[-1], None)
-        else:
-            node[path[-1]] = value
-    return merged
-
-
-def _top_level_items(text: str) -> list[str]:
-    """`text` split at the commas outside brackets and braces (YAML flow values keep theirs)."""
-    items, depth, start = [], 0, 0
-    for i, ch in enumerate(text):
-        depth += (ch in "[{") - (ch in "]}")
-        if ch == "," and depth == 0:
-            items.append(text[start:i])
-            start = i + 1
-    return items + [text[start:]]
-
-
-def _check_faults(faults: FaultsConfig, ids: tuple[str, ...], duration_s: float) -> None:
-    """Process faults name aircraft of the roster, within the run."""
-    for kind, entries in (("kill", faults.kill), ("freeze", faults.freeze)):
-        for i, entry in enumerate(entries):
-            if entry.aircraft not in ids:
-                raise ScenarioError(f"faults.{kind}[{i}].aircraft", entry.aircraft, f"one of the roster {', '.join(ids)}")
-            if entry.at_s > duration_s:
-                raise ScenarioError(f"faults.{kind}[{i}].at_s", entry.at_s, f"a time within the run, ≤ duration_s = {duration_s:g}")
 
 
 def with_values(text: str, values: dict) -> str:
@@ -329,17 +282,6 @@ def with_values(text: str, values: dict) -> str:
             else:
                 node = node[element]
     return yaml.safe_dump(raw, sort_keys=False, allow_unicode=True)
-
-
-def _check_overrides(aircraft, duration_s, trigger, avoidance, observer) -> None:
-    if aircraft is not None and (isinstance(aircraft, bool) or not isinstance(aircraft, int) or aircraft < 1):
-        raise ScenarioError("--aircraft", aircraft, "an integer ≥ 1")
-    if duration_s is not None and (isinstance(duration_s, bool) or not isinstance(duration_s, (int, float))
-                                   or not 0.0 < duration_s < math.inf):
-        raise ScenarioError("--duration", duration_s, "a finite number of seconds > 0")
-    for key, value, choices in (("--trigger", trigger, POLICIES), ("--avoidance", avoidance, METHODS), ("--observer", observer, OBSERVER_TYPES)):
-        if value is not None and value not in choices:
-            raise ScenarioError(key, value, f"one of {', '.join(choices)}")
 
 
 def _section(raw: dict, prefix: str, build):
@@ -485,124 +427,6 @@ def _route_initial(file: ScenarioFile, aircraft_id: str, count: int) -> InitialS
 
 
 # ----------------------------------------------------------------------------- cross-checks
-
-ROUTE_KEYS = ("formation.type", "guidance.type", "planner")
-
-
-def _check_route_sections(file: ScenarioFile, raw: dict) -> None:
-    """Planned routes come as one: the formation, the guidance and the planner section."""
-    present = (isinstance(file.formation, PlannedRoutesConfig), isinstance(file.guidance, PathFollowingConfig), file.planner is not None)
-    if any(present) and not all(present):
-        key = ROUTE_KEYS[present.index(False)]
-        value = None if key == "planner" else raw[key.split(".")[0]].get("type")
-        wanted = {"formation.type": "planned_routes", "guidance.type": "path_following", "planner": "a planner section"}[key]
-        raise ScenarioError(key, value, f"{wanted}: formation planned_routes, guidance path_following and a planner section go together")
-
-
-def _check_planned_routes(file: ScenarioFile, roster, communication: Communication, safety_distance_m: float) -> None:
-    """The planner's tasks are the roster's, the models fly them, and the routes keep the margins
-    the path follower's cross-track bound asks (`FollowingEnvelope`: the bound holds with both
-    loops at least critically damped and within the plant's turn-rate limit)."""
-    if file.collision_avoidance is not None:
-        raise ScenarioError("collision_avoidance", "(a section)", "no section with planned routes: the planner keeps them clear "
-                                                                  "(the reference correction feeds the sliding-mode guidance)")
-    if file.planner.deconfliction.delays:
-        raise ScenarioError("planner.deconfliction.delays", True, "false with planned routes: the aircraft are airborne from t = 0 "
-                                                                  "and cannot depart late (an intermediate point resolves conflicts)")
-    if communication.estimator == "reference_offset":
-        raise ScenarioError("communication.estimate", communication.estimator, "zero_order_hold or constant_velocity: a receiver "
-                                                                             "does not hold its neighbours' routes")
-    for i, entry in enumerate(file.aircraft):
-        if entry.initial is not None:
-            raise ScenarioError(f"aircraft[{i}].initial", "(a state)", "no value with planned routes: the aircraft starts on its "
-                                                                       "route, at the planner's start pose (the follower's bound "
-                                                                       "holds from on the route)")
-    planner, guidance = file.planner, file.guidance
-    ids = {spec.id for spec in roster}
-    for aircraft_id in planner.aircraft:
-        if aircraft_id not in ids:
-            raise ScenarioError(f"planner.aircraft.{aircraft_id}", aircraft_id, f"one of the roster {', '.join(sorted(ids))}")
-    if not planner.separation_m > safety_distance_m:
-        raise ScenarioError("planner.separation_m", planner.separation_m,
-                            f"a distance > safety_distance_m = {safety_distance_m:g} m (the routes must keep more than a collision)")
-    for spec in roster:
-        _check_flyable(file, spec, planner.aircraft[spec.id], guidance)
-
-
-def _check_flyable(file: ScenarioFile, spec, task, guidance: PathFollowingConfig) -> None:
-    key = f"planner.aircraft.{spec.id}"
-    model = spec.model
-    if model.kind != "kinematic":
-        raise ScenarioError(f"{spec.id}.model", spec.model_name, "a kinematic model (path_following's bound is derived for its "
-                                                                 "first-order course hold)")
-    if not model.min_airspeed_mps <= task.airspeed_mps <= model.max_airspeed_mps:
-        raise ScenarioError(f"{key}.airspeed_mps", task.airspeed_mps, f"a speed {spec.model_name} flies, in [{model.min_airspeed_mps:g}, "
-                                                                      f"{model.max_airspeed_mps:g}] m/s")
-    envelope = FollowingEnvelope(task.airspeed_mps, file.step_s, task.turn_radius_m, model.tau_course_s, guidance.gains)
-    if guidance.line_gain_per_m > envelope.max_line_gain_per_m:
-        raise ScenarioError("guidance.line_gain_per_m", guidance.line_gain_per_m,
-                            f"at most π/(8 χ_∞ V τ) = {envelope.max_line_gain_per_m:.4g} /m for {spec.id} (ζ ≥ 1 of the line loop)")
-    if guidance.orbit_gain > envelope.max_orbit_gain:
-        raise ScenarioError("guidance.orbit_gain", guidance.orbit_gain,
-                            f"at most R/(4 V τ) = {envelope.max_orbit_gain:.4g} for {spec.id} (ζ ≥ 1 of the orbit loop at R = "
-                            f"{task.turn_radius_m:.1f} m)")
-    limit = math.radians(model.max_turn_rate_degps)
-    if envelope.peak_turn_rate_radps > limit:
-        raise ScenarioError(f"{key}.max_bank_deg", task.max_bank_deg,
-                            f"a bank whose turns {spec.model_name} can follow: V/R + 2 V dt/(R τ) = "
-                            f"{math.degrees(envelope.peak_turn_rate_radps):.2f} deg/s exceeds max_turn_rate_degps = {model.max_turn_rate_degps:g}")
-    bound = envelope.cross_track_bound_m
-    if file.planner.following_margin_m < bound:
-        raise ScenarioError("planner.following_margin_m", file.planner.following_margin_m,
-                            f"at least {spec.id}'s cross-track bound {bound:.3f} m (V dt/(2 k_orbit) + (V dt)²/R + 4ζτV²dt/(e R)), "
-                            "so that the flight keeps safety_radius_m and zone_margin_m")
-
-
-def _check_sliding_mode(roster, communication: Communication) -> None:
-    """Eq. 40 inverts the point mass's B_i; eq. 32-34 need a spanning tree from the pinned aircraft."""
-    for spec in roster:
-        if spec.model.kind != "point_mass":
-            raise ScenarioError(f"{spec.id}.model", spec.model_name, "a point_mass model (guidance.type sliding_mode inverts eq. 3)")
-    unreached = unreached_from_pinned([a.id for a in roster], communication.in_edges, communication.pinning)
-    if unreached:
-        raise ScenarioError("communication.graph", f"pinned {[a for a, b in communication.pinning.items() if b > 0]}",
-                            f"a graph in which a directed path leads from a pinned aircraft to every aircraft "
-                            f"(L + B nonsingular); none reaches {', '.join(unreached)}")
-
-
-def _check_circular_formation(file: ScenarioFile, raw: dict, roster) -> None:
-    """Paper 000's guidance flies an orbit by course, airspeed and altitude commands, with speeds
-    every aircraft flies unclamped; it avoids aircraft, not obstacles."""
-    guidance, formation = file.guidance, file.formation
-    if not isinstance(formation, OrbitConfig):
-        raise ScenarioError("formation.type", formation.type, "orbit (guidance.type circular_formation flies a circular orbit)")
-    if not guidance.min_airspeed_mps <= formation.airspeed_mps <= guidance.max_airspeed_mps:
-        raise ScenarioError("formation.airspeed_mps", formation.airspeed_mps,
-                            f"a speed within the guidance's [{guidance.min_airspeed_mps:g}, {guidance.max_airspeed_mps:g}] m/s (v_0 of the phase spacing)")
-    if file.obstacles:
-        raise ScenarioError("obstacles", raw["obstacles"], "none: guidance.type circular_formation avoids no obstacles")
-    for spec in roster:
-        if not isinstance(spec.model, (KinematicModel, SixDofModel)):
-            raise ScenarioError(f"{spec.id}.model", spec.model_name, "a kinematic or six_dof model (guidance.type circular_formation "
-                                                                     "commands course, airspeed and altitude)")
-        low, high = spec.model.airspeed_range_mps
-        if guidance.min_airspeed_mps < low or guidance.max_airspeed_mps > high:
-            key = "guidance.min_airspeed_mps" if guidance.min_airspeed_mps < low else "guidance.max_airspeed_mps"
-            value = guidance.min_airspeed_mps if guidance.min_airspeed_mps < low else guidance.max_airspeed_mps
-            raise ScenarioError(key, value, f"speeds {spec.id}'s model {spec.model_name} flies unclamped, within [{low:.4g}, {high:.4g}] m/s")
-
-
-def _check_observer_grid(roster, guidance: SlidingModeConfig) -> None:
-    """The learning rate is set from the basis at the initial velocity (`NetworkObserverConfig.build`):
-    the rule grid must cover it, or the basis vanishes there."""
-    observer = guidance.observer
-    if observer.type == "none":
-        return
-    for spec in roster:
-        velocity = spec.initial.velocity_mps
-        if not observer.covers(velocity):
-            raise ScenarioError("guidance.observer.grid_lower_mps", [list(observer.grid_lower_mps), list(observer.grid_upper_mps)],
-                                f"a rule grid that covers {spec.id}'s initial velocity {[round(float(v), 2) for v in velocity]} m/s")
 
 
 def warnings(scenario: Scenario) -> list[str]:
