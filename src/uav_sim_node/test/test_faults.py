@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from event_comm import BroadcastReport, Correction, NeighbourEstimate, NeighbourTable
-from uav_sim_node import wire
+from uav_sim_node import codec, wire
 from uav_sim_node.agent import build_agent
 from uav_sim_node.faults import FaultsConfig, FaultyDelivery, LinkFaults, link_rng
 from uav_sim_node.onboard import OnboardStack
@@ -101,32 +101,44 @@ def stack(faults: str | None = None, token: int = 0) -> OnboardStack:
 
 
 def broadcast(sender="uav1", seq=1, t=0.0, position=(500.0, 0.0, 150.0), velocity=(0.0, 40.0, 0.0), token=0):
+    """A broadcast as an rclpy message (a writer's), to be altered and then `heard`."""
     report = BroadcastReport(sender, seq, t, np.array(position, float), np.array(velocity, float), Correction.none())
-    return wire.deserialize_message(wire.serialize_message(wire.broadcast_message(report, None, token)), wire.Odometry)
+    return wire.broadcast_message(report, None, token)
 
 
-def malformed(token: int):
-    """One message per rejection reason, in the order `broadcast_rejection` checks them."""
+def heard(msg: wire.Odometry):
+    """What a receiver reads of `msg`: rclpy's bytes, read by the codec."""
+    return codec.decode_odometry(wire.serialize_message(msg))
+
+
+def malformed(token: int) -> dict[str, bytes]:
+    """One message's bytes per rejection reason, in the order `broadcast_rejection` checks them."""
     nan, wrong_frame, far_future, zero_q = broadcast(token=token), broadcast(token=token), broadcast(t=1e6, token=token), broadcast(token=token)
     nan.pose.pose.position.x = float("nan")
     wrong_frame.child_frame_id = "uav3/base_link"
     zero_q.pose.pose.orientation.w = zero_q.pose.pose.orientation.x = zero_q.pose.pose.orientation.y = zero_q.pose.pose.orientation.z = 0.0
-    return {"sender_mismatch": wrong_frame, "non_finite": nan, "foreign": broadcast(token=99),
-            "implausible_speed": broadcast(velocity=(0.0, 2000.0, 0.0), token=token),
-            "implausible_position": broadcast(position=(2e6, 0.0, 0.0), token=token),
-            "implausible_orientation": zero_q, "future_stamp": far_future}
+    messages = {"sender_mismatch": wrong_frame, "non_finite": nan, "foreign": broadcast(token=99),
+                "implausible_speed": broadcast(velocity=(0.0, 2000.0, 0.0), token=token),
+                "implausible_position": broadcast(position=(2e6, 0.0, 0.0), token=token),
+                "implausible_orientation": zero_q, "future_stamp": far_future}
+    truncated = wire.serialize_message(broadcast(token=token))[:-8]  # ends inside the twist covariance
+    return {"malformed": truncated, **{reason: wire.serialize_message(msg) for reason, msg in messages.items()}}
 
 
 def test_every_rejection_reason_is_counted_and_nothing_reaches_the_table():
     s = stack(token=5)
     s.advance(0)
-    for reason, msg in malformed(5).items():
+    for reason, data in malformed(5).items():
+        msg = s.read_broadcast(data)
+        if reason == "malformed":
+            assert msg is None  # not an Odometry: dropped before anything reads it
+            continue
         if reason == "foreign":
             assert not s.of_this_run("uav1", msg)  # lockstep: dropped before the inbox counts it
         assert not s.on_broadcast("uav1", msg), reason
     assert {r: s.rejected[r] for r in wire.BROADCAST_REJECTIONS} == {**{r: 1 for r in wire.BROADCAST_REJECTIONS}, "foreign": 2}
     assert s.delivery.due(10**6) == [] and s.agent.neighbours.latest == {}
-    assert s.on_broadcast("uav1", broadcast(token=5))
+    assert s.on_broadcast("uav1", heard(broadcast(token=5)))
     status = s.diagnostics(0, None)["uav2/event_comm"]
     assert all(status[f"rejected_{r}"] == s.rejected[r] for r in wire.BROADCAST_REJECTIONS)
 
@@ -135,7 +147,7 @@ def test_duplicated_and_overtaken_broadcasts_are_rejected_by_sequence():
     s = stack()
     s.advance(0)
     for seq in (1, 3, 3, 2):
-        s.on_broadcast("uav1", broadcast(seq=seq, t=0.0))
+        s.on_broadcast("uav1", heard(broadcast(seq=seq, t=0.0)))
     for report in s.delivery.due(1):
         s.agent.neighbours.receive(report)
     assert s.agent.neighbours.latest["uav1"].seq == 3
@@ -151,7 +163,7 @@ def test_no_nan_reaches_the_guidance_whatever_arrives():
         if k % 2:  # every other message is corrupted, the rest plausible and taken
             values = [msg.pose.pose.position, msg.twist.twist.linear, msg.pose.pose.orientation]
             setattr(values[k % 3], "xyz"[k % 3], [float("nan"), float("inf"), -float("inf"), 1e300][k % 4])
-        s.on_broadcast("uav1", msg)
+        s.on_broadcast("uav1", heard(msg))
         s.advance(k)
         s.decide(k)
         assert np.all(np.isfinite(s.agent.command))

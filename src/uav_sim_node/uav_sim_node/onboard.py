@@ -1,20 +1,21 @@
-"""One aircraft's step as messages: what both runners publish (or record) at step k, and how a
-received broadcast reaches the neighbour table. The in-process runner and the aircraft process
-call exactly this, so their recordings agree message for message.
+"""One aircraft's step as messages: what both runners publish (or record) at step k, as CDR
+bytes, and how a received broadcast reaches the neighbour table. The in-process runner and the
+aircraft process call exactly this, so their recordings agree byte for byte.
 
-A received broadcast is numbered (`received`), checked (`wire.broadcast_rejection`: dropped and
-counted by reason in `rejected`), turned into a report and put on its way through the
-scenario's message faults (`faults.FaultyDelivery`); at step k the reports due by then reach the
-neighbour table (which drops duplicates and reports overtaken by newer ones as `stale`), before
-the aircraft decides."""
+A received broadcast's bytes are read by the codec (`read_broadcast`: None, counted as "malformed",
+when they are not an Odometry); the message is then numbered (`received`), checked
+(`wire.broadcast_rejection`: dropped and counted by reason in `rejected`), turned into a report
+and put on its way through the scenario's message faults (`faults.FaultyDelivery`); at step k the
+reports due by then reach the neighbour table (which drops duplicates and reports overtaken by
+newer ones as `stale`), before the aircraft decides."""
 from __future__ import annotations
 
 from collections import Counter
 from typing import Optional
 
+from . import codec, wire
 from .agent import AircraftAgent
 from .faults import NO_FAULTS, FaultsConfig, FaultyDelivery
-from . import wire
 
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -33,14 +34,11 @@ class OnboardStack:
         self.delivery = FaultyDelivery.for_receiver(faults, agent.step_s, aircraft_number(self.id),
                                                     {s: aircraft_number(s) for s in agent.neighbours.in_neighbours})
         self.diagnostics_every = max(1, round(DIAGNOSTICS_PERIOD_S / agent.step_s))
-        # One message object per topic, refilled each step (see `wire.odometry`).
-        self.messages = {"state": wire.Odometry(), "cmd": wire.Vector3Stamped(), "broadcast": wire.Odometry(),
-                         "ack": wire.UInt64MultiArray()}
 
     def topic(self, leaf: str) -> str:
         return f"/{self.id}/{leaf}"
 
-    def step(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, object]]:
+    def step(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, bytes]]:
         """`advance(k)`, then `decide(k, timing)`."""
         self.advance(k)
         return self.decide(k, timing)
@@ -49,9 +47,8 @@ class OnboardStack:
         """The plant at t_k (step 0: the initial state)."""
         self.agent.advance(k)
 
-    def decide(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, object]]:
-        """The messages of step k as [(topic, message)] in publication order (the messages are
-        this stack's own, refilled at the next call: publish or serialise them before).
+    def decide(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, bytes]]:
+        """The messages of step k as [(topic, CDR bytes)] in publication order.
 
         Except at the final step K (no interval follows it, so no command or broadcast is of use)
         the aircraft decides; a run of K steps thus has K+1 states, K commands and at most K
@@ -61,17 +58,16 @@ class OnboardStack:
         not send), then what only the recorder reads: state, cmd, diagnostics when due."""
         agent = self.agent
         t = agent.time_of(k)
-        m = self.messages
         for report in self.delivery.due(k):
             agent.neighbours.receive(report)
         report = agent.decide(k) if k < self.final_step else None
-        out = [(self.topic("broadcast"), wire.broadcast_message(report, m["broadcast"], self.run_token))] if report is not None else []
-        out.append((self.topic("ack"), wire.ack_message(k, agent.gate.counters.events, m["ack"])))
-        out.append((self.topic("state"), wire.state_message(self.id, t, agent.kinematics(), m["state"])))
+        out = [(self.topic("broadcast"), codec.encode_odometry(wire.broadcast_fields(report, self.run_token)))] if report is not None else []
+        out.append((self.topic("ack"), codec.encode_uint64_multi_array(codec.UInt64MultiArray((k, agent.gate.counters.events)))))
+        out.append((self.topic("state"), codec.encode_odometry(wire.state_fields(self.id, t, agent.kinematics()))))
         if k < self.final_step:
-            out.append((self.topic("cmd"), wire.command_message(t, agent.command, m["cmd"])))
+            out.append((self.topic("cmd"), codec.encode_vector3_stamped(wire.command_fields(t, agent.command))))
         if self.diagnostics_due(k):
-            out.append((self.topic("diagnostics"), wire.diagnostics_message(t, self.diagnostics(k, timing))))
+            out.append((self.topic("diagnostics"), codec.encode_diagnostic_array(wire.diagnostics_fields(t, self.diagnostics(k, timing)))))
         return out
 
     def diagnostics_due(self, k: int) -> bool:
@@ -101,9 +97,17 @@ class OnboardStack:
         """The time of the last step this aircraft took (its plant's time)."""
         return self.agent.time_of(self.agent.next_step - 1)
 
-    def on_broadcast(self, sender: str, msg) -> bool:
-        """A broadcast heard on `sender`'s topic: count it, check it, and put it on its way to the
-        neighbour table (through the message faults). False when it is rejected."""
+    def read_broadcast(self, data: bytes) -> Optional[codec.Odometry]:
+        """A broadcast's bytes read by the codec; None, counted as "malformed", when they are not an Odometry."""
+        msg = wire.received_broadcast(data)
+        if msg is None:
+            self.rejected["malformed"] += 1
+        return msg
+
+    def on_broadcast(self, sender: str, msg: codec.Odometry) -> bool:
+        """A broadcast heard on `sender`'s topic (as the codec read it, `read_broadcast`): count it,
+        check it, and put it on its way to the neighbour table (through the message faults).
+        False when it is rejected."""
         if sender not in self.received:
             self.rejected["unknown_sender"] += 1
             return False
@@ -116,7 +120,7 @@ class OnboardStack:
         self.delivery.push(sender, round(report.stamp_s / self.agent.step_s), report)
         return True
 
-    def of_this_run(self, sender: str, msg) -> bool:
+    def of_this_run(self, sender: str, msg: codec.Odometry) -> bool:
         """Lockstep, before the inbox counts a message: False (and the rejection counted, by the
         first reason that applies) for one that does not carry the run's token, so a foreign writer
         on a neighbour's topic cannot shift the lockstep counts. This run's own messages are checked

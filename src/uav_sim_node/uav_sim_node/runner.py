@@ -3,8 +3,8 @@
     for k = 0..K:
         every plant advances to t_k                      → hooks' `advanced(k, swarm)`
         every aircraft (roster order) decides step k     → its messages of step k
-        the broadcasts of step k reach the out-neighbours' tables, after a round trip through CDR
-        bytes, so what a neighbour sees is bit for bit what it would see over DDS
+        the broadcasts of step k reach the out-neighbours' tables, read by the codec from the CDR
+        bytes the sender wrote, so what a neighbour sees is bit for bit what it would see over DDS
                                                          → hooks' `published(k, t_ns, messages)`
 
 Splitting the advance from the decisions changes nothing (no aircraft reads another's state
@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Protocol
 
-from . import wire
+from . import codec, wire
 from .agent import build_agent
 from .lockstep import tick_data
 from .onboard import OnboardStack
@@ -71,22 +71,23 @@ class InProcessSwarm:
             stack.advance(k)
         for hook in hooks:
             hook.advanced(k, self)
-        t_ns = wire.nanoseconds_of(wire.stamp_of(k * self.scenario.step_s))
+        stamp = wire.cdr_stamp(k * self.scenario.step_s)
+        t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
         sent_so_far = {s.id: s.agent.gate.counters.events for s in self.stacks}
-        messages = [("/lockstep/tick", wire.serialize_message(wire.UInt64MultiArray(data=tick_data(k, self.scenario.ids, sent_so_far)))),
-                    ("/clock", wire.serialize_message(wire.clock_message(k * self.scenario.step_s)))]
+        messages = [("/lockstep/tick", codec.encode_uint64_multi_array(codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, sent_so_far))))),
+                    ("/clock", codec.encode_clock(stamp))]
         broadcasts = []
         for stack in stacks:
-            for topic, msg in stack.decide(k):
+            for topic, data in stack.decide(k):
                 if topic.endswith("/ack"):
                     continue  # the ticks carry what acks say
-                data = wire.serialize_message(msg)
                 messages.append((topic, data))
                 if topic.endswith("/broadcast"):
-                    broadcasts.append((stack.id, data, type(msg)))
-        for sender, data, msg_type in broadcasts:
+                    broadcasts.append((stack.id, data))
+        for sender, data in broadcasts:
+            msg = codec.decode_odometry(data)  # one reading for every receiver: the codec's tuples are immutable
             for receiver in self.out_neighbours[sender]:
-                self.by_id[receiver].on_broadcast(sender, wire.deserialize_message(data, msg_type))
+                self.by_id[receiver].on_broadcast(sender, msg)
         for hook in hooks:
             hook.published(k, t_ns, messages)
 

@@ -1,8 +1,13 @@
 """Conversion between the core's objects and common_interfaces messages, and CDR bytes.
 
 Both runners build and read messages only through these functions, so a broadcast that crossed
-DDS and one handed over in memory carry the same floats. Imports message types and rclpy's
-serialisation, but no node or DDS machinery.
+DDS and one handed over in memory carry the same floats. The per-step messages are built as
+`codec` tuples (`*_fields`) and go out as the codec's CDR bytes; received broadcasts are read from
+their bytes by the codec and checked as its tuples (`broadcast_rejection`). The rclpy message
+builders (`odometry`, `broadcast_message`, `command_message`, `diagnostics_message`) are for
+whoever calls the API with message objects: they fill a message from the same tuples, so their
+messages carry the same numbers. Imports message types and rclpy's serialisation, but no node or
+DDS machinery.
 """
 from __future__ import annotations
 
@@ -23,6 +28,7 @@ from event_comm import BroadcastReport, Correction
 from event_comm.reports import MAX_PLAUSIBLE_SPEED_MPS
 from planner import Cylinder
 
+from . import codec
 from .frames import quaternion_from_euler, rotation_from_quaternion
 from .plants import Kinematics
 
@@ -35,9 +41,14 @@ def stamp_of(t_s: float) -> Time:
 
 
 def set_stamp(stamp: Time, t_s: float) -> Time:
-    ns = round(t_s * 1e9)
-    stamp.sec, stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    stamp.sec, stamp.nanosec = cdr_stamp(t_s)
     return stamp
+
+
+def cdr_stamp(t_s: float) -> codec.Time:
+    """Simulated seconds → the codec's (sec, nanosec), as `stamp_of`."""
+    ns = round(t_s * 1e9)
+    return codec.Time(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
 def seconds_of(stamp: Time) -> float:
@@ -48,30 +59,49 @@ def nanoseconds_of(stamp: Time) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+def odometry_fields(aircraft_id: str, t_s: float, position_m, velocity_mps, roll_rad: float, pitch_rad: float, yaw_rad: float,
+                    twist_covariance: np.ndarray = codec.ZERO_COVARIANCE) -> codec.Odometry:
+    """An aircraft's pose and velocity as Odometry: the world frame's position and attitude, the
+    velocity in the body frame (`uavK/base_link`, FLU) as Odometry's twist convention asks;
+    no angular velocity, no pose covariance."""
+    q = quaternion_from_euler(roll_rad, pitch_rad, yaw_rad)
+    body_velocity = rotation_from_quaternion(*q).T @ np.asarray(velocity_mps, float)
+    return codec.Odometry(codec.Header(cdr_stamp(t_s), WORLD_FRAME), f"{aircraft_id}/base_link", tuple(float(v) for v in position_m),
+                          q, tuple(body_velocity.tolist()), (0.0, 0.0, 0.0), twist_covariance=twist_covariance)
+
+
 def odometry(aircraft_id: str, t_s: float, position_m, velocity_mps, roll_rad: float, pitch_rad: float, yaw_rad: float,
              msg: Odometry | None = None) -> Odometry:
-    """Fill `msg` (a new one if None). Publishers copy what they send, so a node may refill one
-    message object every step: constructing the nested message classes costs more than the step."""
+    """`odometry_fields` as a message: fills `msg` (a new one if None)."""
+    return ros_odometry(odometry_fields(aircraft_id, t_s, position_m, velocity_mps, roll_rad, pitch_rad, yaw_rad), msg)
+
+
+def ros_odometry(fields: codec.Odometry, msg: Odometry | None = None) -> Odometry:
+    """A codec Odometry as the rclpy message: fills `msg` (a new one if None)."""
     msg = Odometry() if msg is None else msg
-    set_stamp(msg.header.stamp, t_s)
-    msg.header.frame_id = WORLD_FRAME
-    msg.child_frame_id = f"{aircraft_id}/base_link"
-    p = msg.pose.pose.position
-    p.x, p.y, p.z = (float(v) for v in position_m)
-    qx, qy, qz, qw = quaternion_from_euler(roll_rad, pitch_rad, yaw_rad)
-    q = msg.pose.pose.orientation
-    q.x, q.y, q.z, q.w = qx, qy, qz, qw
-    body_velocity = rotation_from_quaternion(qx, qy, qz, qw).T @ np.asarray(velocity_mps, float)
-    lin = msg.twist.twist.linear
-    lin.x, lin.y, lin.z = (float(v) for v in body_velocity)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = fields.header.stamp
+    msg.header.frame_id = fields.header.frame_id
+    msg.child_frame_id = fields.child_frame_id
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    p.x, p.y, p.z = fields.position_m
+    q.x, q.y, q.z, q.w = fields.orientation_xyzw
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z = fields.linear_velocity_mps
+    ang.x, ang.y, ang.z = fields.angular_velocity_radps
+    msg.pose.covariance = fields.pose_covariance.flatten()  # a copy: the message's own, writeable
+    msg.twist.covariance = fields.twist_covariance.flatten()
     return msg
 
 
-def world_velocity(msg: Odometry) -> np.ndarray:
+def _world_velocity(orientation_xyzw, body_velocity_mps) -> np.ndarray:
     """Odometry's twist is in the child (body) frame: rotate it back to ENU."""
-    q = msg.pose.pose.orientation
-    lin = msg.twist.twist.linear
-    return rotation_from_quaternion(q.x, q.y, q.z, q.w) @ np.array([lin.x, lin.y, lin.z])
+    return rotation_from_quaternion(*orientation_xyzw) @ np.array(body_velocity_mps)
+
+
+def world_velocity(msg: Odometry) -> np.ndarray:
+    """`_world_velocity` of an rclpy (or mcap_ros2) Odometry."""
+    q, lin = msg.pose.pose.orientation, msg.twist.twist.linear
+    return _world_velocity((q.x, q.y, q.z, q.w), [lin.x, lin.y, lin.z])
 
 
 def position(msg: Odometry) -> np.ndarray:
@@ -79,8 +109,12 @@ def position(msg: Odometry) -> np.ndarray:
     return np.array([p.x, p.y, p.z])
 
 
+def state_fields(aircraft_id: str, t_s: float, kin: Kinematics) -> codec.Odometry:
+    return odometry_fields(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad)
+
+
 def state_message(aircraft_id: str, t_s: float, kin: Kinematics, msg: Odometry | None = None) -> Odometry:
-    return odometry(aircraft_id, t_s, kin.position_m, kin.velocity_mps, kin.roll_rad, kin.pitch_rad, kin.yaw_rad, msg)
+    return ros_odometry(state_fields(aircraft_id, t_s, kin), msg)
 
 
 CORRECTION_SLOTS = slice(0, 9)
@@ -107,73 +141,93 @@ in real time a neighbour may be ahead by a host stall (up to 0.4 s measured, REA
 QUATERNION_NORM_TOLERANCE = 1e-6
 
 
-def broadcast_message(report: BroadcastReport, msg: Odometry | None = None, run_token: int = 0) -> Odometry:
+def broadcast_fields(report: BroadcastReport, run_token: int = 0) -> codec.Odometry:
     """The shared state: orientation along the velocity vector (roll unknown to the receiver: 0),
-    the reference correction in `twist.covariance` (CORRECTION_SLOTS), the run's token and the
-    sequence number after it (RUN_TOKEN_SLOT, SEQUENCE_SLOT)."""
+    the reference correction in `twist_covariance` (CORRECTION_SLOTS of its 36 row-major floats),
+    the run's token and the sequence number after it (RUN_TOKEN_SLOT, SEQUENCE_SLOT)."""
     vx, vy, vz = report.velocity_mps
     yaw = math.atan2(vy, vx)
     pitch = math.atan2(vz, math.hypot(vx, vy))
-    msg = odometry(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, msg)
+    carried = np.zeros(36)
     c = report.correction
-    msg.twist.covariance[CORRECTION_SLOTS] = np.concatenate((c.position_m, c.velocity_mps, c.acceleration_mps2))
-    msg.twist.covariance[RUN_TOKEN_SLOT] = float(run_token)
-    msg.twist.covariance[SEQUENCE_SLOT] = float(report.seq)
-    return msg
+    carried[CORRECTION_SLOTS] = np.concatenate((c.position_m, c.velocity_mps, c.acceleration_mps2))
+    carried[RUN_TOKEN_SLOT] = float(run_token)
+    carried[SEQUENCE_SLOT] = float(report.seq)
+    return odometry_fields(report.sender, report.stamp_s, report.position_m, report.velocity_mps, 0.0, pitch, yaw, carried.reshape(6, 6))
 
 
-def report_from_broadcast(sender: str, seq: int, msg: Odometry) -> BroadcastReport:
+def broadcast_message(report: BroadcastReport, msg: Odometry | None = None, run_token: int = 0) -> Odometry:
+    """`broadcast_fields` as a message: fills `msg` (a new one if None)."""
+    return ros_odometry(broadcast_fields(report, run_token), msg)
+
+
+def report_from_broadcast(sender: str, seq: int, msg: codec.Odometry) -> BroadcastReport:
     """`seq`: the sender's broadcast number (`carried_sequence`)."""
-    carried = np.array(msg.twist.covariance[CORRECTION_SLOTS], float)
-    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), position(msg), world_velocity(msg),
-                           Correction(carried[:3], carried[3:6], carried[6:]))
+    carried = np.array(msg.twist_covariance.flat[CORRECTION_SLOTS], float)
+    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), np.array(msg.position_m),
+                           _world_velocity(msg.orientation_xyzw, msg.linear_velocity_mps), Correction(carried[:3], carried[3:6], carried[6:]))
 
 
-def carried_token(msg: Odometry) -> float:
-    return msg.twist.covariance[RUN_TOKEN_SLOT]
+def carried_token(msg: codec.Odometry) -> float:
+    return msg.twist_covariance.flat[RUN_TOKEN_SLOT]
 
 
-def carried_sequence(msg: Odometry) -> int:
+def carried_sequence(msg: codec.Odometry) -> int:
     """The sender's broadcast number; 0 when it is not a whole number ≥ 1 (the report's own check rejects it)."""
-    n = msg.twist.covariance[SEQUENCE_SLOT]
+    n = msg.twist_covariance.flat[SEQUENCE_SLOT]
     return int(n) if math.isfinite(n) and n >= 1 and n == int(n) else 0
 
 
-BROADCAST_REJECTIONS = ("sender_mismatch", "non_finite", "foreign", "implausible_speed", "implausible_position",
+BROADCAST_REJECTIONS = ("malformed", "sender_mismatch", "non_finite", "foreign", "implausible_speed", "implausible_position",
                         "implausible_orientation", "future_stamp")
-"""Why a received broadcast is dropped before it becomes a report, checked in this order."""
+"""Why a received broadcast is dropped before it becomes a report, checked in this order; the
+first, bytes that are not an Odometry (`codec.CodecError`), before the message can be read."""
 
 
-def broadcast_rejection(sender: str, msg: Odometry, now_s: float, run_token: int) -> str | None:
-    """The first reason (BROADCAST_REJECTIONS) for which a broadcast heard on `sender`'s topic must
-    not reach the guidance, None if there is none. `now_s`: the receiver's own time; `run_token`:
-    the run's (0: no token check). The sender must be who the topic says (frames), every number
+def received_broadcast(data: bytes) -> codec.Odometry | None:
+    """A broadcast's CDR bytes as the codec reads them; None when they are not an Odometry ("malformed")."""
+    try:
+        return codec.decode_odometry(data)
+    except codec.CodecError:
+        return None
+
+
+def broadcast_rejection(sender: str, msg: codec.Odometry, now_s: float, run_token: int) -> str | None:
+    """The first reason after "malformed" (BROADCAST_REJECTIONS) for which a broadcast heard on
+    `sender`'s topic must not reach the guidance, None if there is none. `msg`: the codec's
+    reading of its bytes (`received_broadcast`); `now_s`: the receiver's own time; `run_token`: the
+    run's (0: no token check). The sender must be who the topic says (frames), every number
     finite, the token the run's, speed and position physically possible, the orientation a unit
     quaternion (it rotates the velocity back to ENU), the stamp not ahead of the receiver."""
     if msg.header.frame_id != WORLD_FRAME or msg.child_frame_id != f"{sender}/base_link":
         return "sender_mismatch"
-    p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-    numbers = (p.x, p.y, p.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z, *msg.twist.covariance[:SEQUENCE_SLOT + 1])
-    if not all(math.isfinite(x) for x in numbers):
+    (px, py, pz), (qx, qy, qz, qw), (vx, vy, vz) = msg.position_m, msg.orientation_xyzw, msg.linear_velocity_mps
+    if not all(map(math.isfinite, (px, py, pz, qx, qy, qz, qw, vx, vy, vz, *msg.twist_covariance.flat[:SEQUENCE_SLOT + 1].tolist()))):
         return "non_finite"
     if run_token and carried_token(msg) != float(run_token):
         return "foreign"
-    if math.sqrt(v.x * v.x + v.y * v.y + v.z * v.z) > MAX_PLAUSIBLE_SPEED_MPS:
+    if math.sqrt(vx * vx + vy * vy + vz * vz) > MAX_PLAUSIBLE_SPEED_MPS:
         return "implausible_speed"
-    if math.sqrt(p.x * p.x + p.y * p.y + p.z * p.z) > MAX_PLAUSIBLE_DISTANCE_M:
+    if math.sqrt(px * px + py * py + pz * pz) > MAX_PLAUSIBLE_DISTANCE_M:
         return "implausible_position"
-    if abs(math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w) - 1.0) > QUATERNION_NORM_TOLERANCE:
+    if abs(math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw) - 1.0) > QUATERNION_NORM_TOLERANCE:
         return "implausible_orientation"
     if seconds_of(msg.header.stamp) > now_s + FUTURE_STAMP_ALLOWANCE_S:
         return "future_stamp"
     return None
 
 
+def command_fields(t_s: float, command) -> codec.Vector3Stamped:
+    return codec.Vector3Stamped(codec.Header(cdr_stamp(t_s), WORLD_FRAME), tuple(float(v) for v in command))
+
+
 def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:
+    """`command_fields` as a message: fills `msg` (a new one if None)."""
+    fields = command_fields(t_s, command)
     msg = Vector3Stamped() if msg is None else msg
-    set_stamp(msg.header.stamp, t_s)
-    msg.header.frame_id = WORLD_FRAME
-    msg.vector.x, msg.vector.y, msg.vector.z = (float(v) for v in command)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = fields.header.stamp
+    msg.header.frame_id = fields.header.frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = fields.vector
     return msg
 
 
@@ -187,14 +241,23 @@ def clock_message(t_s: float) -> Clock:
     return Clock(clock=stamp_of(t_s))
 
 
+def diagnostics_fields(t_s: float, statuses: dict[str, dict[str, object]]) -> codec.DiagnosticArray:
+    """`statuses`: status name → key/value pairs (values printed with repr for floats: lossless),
+    each status OK with the aircraft as its hardware id."""
+    ok = DiagnosticStatus.OK[0]
+    return codec.DiagnosticArray(codec.Header(cdr_stamp(t_s), ""), tuple(
+        codec.DiagnosticStatus(ok, name, "", name.split("/")[0],
+                               tuple(codec.KeyValue(k, repr(v) if isinstance(v, float) else str(v)) for k, v in values.items()))
+        for name, values in statuses.items()))
+
+
 def diagnostics_message(t_s: float, statuses: dict[str, dict[str, object]]) -> DiagnosticArray:
-    """`statuses`: status name → key/value pairs (values printed with repr for floats: lossless)."""
+    """`diagnostics_fields` as a message."""
+    fields = diagnostics_fields(t_s, statuses)
     msg = DiagnosticArray()
-    msg.header.stamp = stamp_of(t_s)
-    for name, values in statuses.items():
-        status = DiagnosticStatus(level=DiagnosticStatus.OK, name=name, hardware_id=name.split("/")[0], message="")
-        status.values = [KeyValue(key=k, value=repr(v) if isinstance(v, float) else str(v)) for k, v in values.items()]
-        msg.status.append(status)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = fields.header.stamp
+    msg.status = [DiagnosticStatus(level=bytes([s.level]), name=s.name, message=s.message, hardware_id=s.hardware_id,
+                                   values=[KeyValue(key=v.key, value=v.value) for v in s.values]) for s in fields.status]
     return msg
 
 

@@ -21,7 +21,10 @@ they arrive; deadline misses (a step starting more than one period late) and tim
 reported in diagnostics. Exit status: 0 after the last step, 1 on a timeout or when the clock
 declared this aircraft lost (it was frozen or too slow), 2 on invalid input, 130 when interrupted.
 
-Received broadcasts are checked (`OnboardStack.on_broadcast`, `wire.broadcast_rejection`); in
+The broadcasts and ticks are taken as CDR bytes (raw subscriptions) and read by `uav_sim_node.codec`,
+as the in-process runner reads them; the step's messages go out as the `OnboardStack`'s bytes.
+Received broadcasts are checked (`OnboardStack.on_broadcast`, `wire.broadcast_rejection`; bytes
+that are not an Odometry count as "malformed"); in
 lockstep a broadcast without the run's token (parameter `run_token`, which the launcher draws for
 each run) is dropped before the lockstep inbox counts it, so a foreign writer on a neighbour's
 topic cannot shift the counts. rclpy 7.1.6 gives no publisher GID per message (its message info
@@ -42,7 +45,7 @@ import time
 
 import numpy as np
 
-from .. import wire
+from .. import codec, wire
 from ..agent import build_agent
 from ..lockstep import LockstepInbox, parse_tick
 from ..onboard import OnboardStack
@@ -70,11 +73,11 @@ class AircraftProcess:
         self.inbox = LockstepInbox(s for s, _ in scenario.communication.in_edges[aircraft_id])
         self.publishers = {leaf: node.create_publisher(msg_type, leaf, SWARM_QOS) for leaf, msg_type in TOPIC_TYPES.items()}
         self.subscriptions = [node.create_subscription(wire.Odometry, topic_in(self.swarm, f"{sender}/broadcast"),
-                                                       lambda msg, s=sender: self.on_broadcast(s, msg), SWARM_QOS)
+                                                       lambda data, s=sender: self.on_broadcast(s, data), SWARM_QOS, raw=True)
                               for sender in self.inbox.in_neighbours]
         if mode == "lockstep":
             self.subscriptions.append(node.create_subscription(wire.UInt64MultiArray, topic_in(self.swarm, "lockstep/tick"),
-                                                               self.on_tick, SWARM_QOS))
+                                                               self.on_tick, SWARM_QOS, raw=True))
         else:
             self.subscriptions.append(node.create_subscription(wire.Header, topic_in(self.swarm, "swarm/start"), self.on_start, SWARM_QOS))
         self.route = None
@@ -131,8 +134,8 @@ class AircraftProcess:
         if not self.started and self.start_epoch_ns is None:
             self.publishers["ack"].publish(wire.ack_message(READY_STEP, 0))
 
-    def on_tick(self, msg) -> None:
-        k, announced = parse_tick(msg.data, self.scenario.ids)
+    def on_tick(self, data: bytes) -> None:
+        k, announced = parse_tick(codec.decode_uint64_multi_array(data).data, self.scenario.ids)
         self.started = True
         if self.id in announced.lost:
             self.declared_lost = self.finished = True
@@ -143,8 +146,11 @@ class AircraftProcess:
         self.pending_tick = (k, announced)
         self.try_step()
 
-    def on_broadcast(self, sender: str, msg) -> None:
+    def on_broadcast(self, sender: str, data: bytes) -> None:
         if self.stack is None:  # no route yet: no step runs before every aircraft has its route, so none of ours
+            return
+        msg = self.stack.read_broadcast(data)
+        if msg is None:
             return
         if self.mode == "realtime":
             self.stack.on_broadcast(sender, msg)
