@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass
 from typing import Protocol
@@ -18,6 +19,29 @@ class ReferenceSample:
 
 class Reference(Protocol):
     def sample(self, t: float) -> ReferenceSample: ...
+
+
+SAMPLE_CACHE_SIZE = 4096
+"""Samples kept per reference class: a few per aircraft and step."""
+
+
+def memoised(sample):
+    """`sample(reference, t)` remembered by (reference, t): a reference is a frozen value and its
+    sample a pure function of time, and every aircraft samples its own and each in-neighbour's
+    reference at the same t_k (and at the stamps of their broadcasts), so most calls repeat one
+    already made, by this aircraft or another holding an equal reference. The arrays of a sample
+    are shared by those callers and therefore read-only."""
+    @functools.lru_cache(maxsize=SAMPLE_CACHE_SIZE)
+    def remembered(reference, t: float) -> ReferenceSample:
+        result = sample(reference, t)
+        for array in (result.position_m, result.velocity_mps, result.acceleration_mps2):
+            array.flags.writeable = False
+        return result
+
+    @functools.wraps(sample)
+    def wrapper(reference, t: float) -> ReferenceSample:
+        return remembered(reference, t)
+    return wrapper
 
 
 @dataclass(frozen=True)
@@ -38,6 +62,7 @@ class OrbitReference:
     def angular_rate_radps(self) -> float:
         return self.direction * self.airspeed_mps / self.radius_m
 
+    @memoised
     def sample(self, t: float) -> ReferenceSample:
         omega = self.angular_rate_radps
         theta = self.phase_rad + omega * t
@@ -57,8 +82,9 @@ class LineReference:
     start_m: tuple[float, float, float]
     velocity_mps: tuple[float, float, float]
 
+    @memoised
     def sample(self, t: float) -> ReferenceSample:
-        velocity = np.asarray(self.velocity_mps, float)
+        velocity = np.array(self.velocity_mps, float)
         return ReferenceSample(np.asarray(self.start_m, float) + velocity * t, velocity, np.zeros(3))
 
 
@@ -107,6 +133,7 @@ class FormationChangeReference:
         gap = (self._start_offsets()[stage] - target) * math.exp(-(t - self.stage_times_s[stage]) / tau)
         return target + gap, -gap / tau, gap / tau**2
 
+    @memoised
     def sample(self, t: float) -> ReferenceSample:
         offset, rate, accel = self._offset(t)
         velocity = np.asarray(self.velocity_mps, float)
