@@ -257,12 +257,20 @@ class _FiniteTimeObserver:
         self.network = network
         self._position_m = _vector("position_m", position_m)
         self._velocity_mps = _vector("velocity_mps", velocity_mps)
+        self._estimate: tuple[tuple, ObserverEstimate] | None = None
 
     @property
     def estimate(self) -> ObserverEstimate:
-        """p̂, v̂ and ŵ = Ψ̂ᵀ ϑ(v̂) now."""
-        return ObserverEstimate(self._position_m.copy(), self._velocity_mps.copy(),
-                                self.network.output(self._velocity_mps))
+        """p̂, v̂ and ŵ = Ψ̂ᵀ ϑ(v̂) now, as read-only copies. Worked out once per state (the guidance,
+        the step and the error diagnostics all read it): the state's arrays are replaced, never
+        changed in place, so the same arrays mean the same estimate."""
+        state = (self._position_m, self._velocity_mps, self.network.weights)
+        if self._estimate is None or any(a is not b for a, b in zip(self._estimate[0], state)):
+            values = (self._position_m.copy(), self._velocity_mps.copy(), self.network.output(self._velocity_mps))
+            for array in values:
+                array.flags.writeable = False
+            self._estimate = (state, ObserverEstimate(*values))
+        return self._estimate[1]
 
     def step(self, position_m, known_acceleration_mps2, dt: float) -> ObserverEstimate:
         """Advance by dt from the position measured at t_k and the known acceleration B u − E
