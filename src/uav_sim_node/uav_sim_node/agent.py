@@ -38,6 +38,7 @@ class AircraftAgent:
         self.step_s = step_s
         self.command: Optional[np.ndarray] = None
         self.next_step = 0
+        self._kinematics: Optional[tuple[np.ndarray, Kinematics]] = None
 
     def time_of(self, k: int) -> float:
         return k * self.step_s
@@ -69,7 +70,11 @@ class AircraftAgent:
         return reports[0]
 
     def kinematics(self) -> Kinematics:
-        return self.plant.kinematics(self.state)
+        """What the world sees of the current state, worked out once per state (the decision and
+        the state message both read it; a step replaces the state array, never changes it)."""
+        if self._kinematics is None or self._kinematics[0] is not self.state:
+            self._kinematics = (self.state, self.plant.kinematics(self.state))
+        return self._kinematics[1]
 
 
 def build_plant(spec: AircraftSpec, scenario: Scenario):

@@ -166,7 +166,10 @@ class PointMassPlant:
     def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         airspeed, gamma, yaw = state[0], state[1], state[2]
         thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
-        d_along, d_up, d_side = self.input_matrix(gamma, yaw).T @ self.disturbance(t)
+        if self.disturbance is no_disturbance:  # Bᵀ·0 is +0.0 on every axis: the same sums without building B
+            d_along = d_up = d_side = 0.0
+        else:
+            d_along, d_up, d_side = self.input_matrix(gamma, yaw).T @ self.disturbance(t)
         m, g = self.mass_kg, GRAVITY_MPS2
         if self.drag_error_fraction:
             d_along = d_along - self.unmodelled_drag_mps2(airspeed)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import sys
 import time
 
-from .. import wire
+from .. import codec, wire
 from ..lockstep import LostWatch, tick_data
 from ..scenario import add_arguments
 from ..topics import READY_STEP
@@ -47,10 +47,13 @@ class LockstepClock:
         self.recorded = -1  # the recorder acknowledges steps in order: its latest is enough
         self.current = -1
         self.watch = LostWatch(scenario.faults.lost_after_s)
-        self.subscriptions = [node.create_subscription(wire.UInt64MultiArray, f"{p}/ack", lambda m, p=p: self.on_ack(p, m), SWARM_QOS)
+        self.subscriptions = [node.create_subscription(wire.UInt64MultiArray, f"{p}/ack", lambda data, p=p: self.on_ack(p, data),
+                                                       SWARM_QOS, raw=True)
                               for p in self.participants]
 
-    def on_ack(self, participant: str, msg) -> None:
+    def on_ack(self, participant: str, data: bytes) -> None:
+        """An acknowledgement's CDR bytes, read by the codec: [step, broadcasts sent so far]."""
+        msg = codec.decode_uint64_multi_array(data)
         step = int(msg.data[0])
         if step == READY_STEP:
             self.ready.add(participant)
@@ -87,8 +90,9 @@ class LockstepClock:
 
     def tick(self, k: int) -> None:
         self.current = k
-        self.tick_publisher.publish(wire.UInt64MultiArray(data=tick_data(k, self.scenario.ids, self.broadcasts_sent, self.watch.lost)))
-        self.clock_publisher.publish(wire.clock_message(k * self.scenario.step_s))
+        tick = codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, self.broadcasts_sent, self.watch.lost)))
+        self.tick_publisher.publish(codec.encode_uint64_multi_array(tick))
+        self.clock_publisher.publish(codec.encode_clock(wire.cdr_stamp(k * self.scenario.step_s)))
         self.watch.ticked(time.monotonic())
 
     def run(self, discovery_timeout_s: float) -> float:
