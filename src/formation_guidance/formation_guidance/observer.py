@@ -257,20 +257,25 @@ class _FiniteTimeObserver:
         self.network = network
         self._position_m = _vector("position_m", position_m)
         self._velocity_mps = _vector("velocity_mps", velocity_mps)
-        self._estimate: tuple[tuple, ObserverEstimate] | None = None
+        self._current: tuple[tuple, np.ndarray, ObserverEstimate] | None = None
 
     @property
     def estimate(self) -> ObserverEstimate:
-        """p̂, v̂ and ŵ = Ψ̂ᵀ ϑ(v̂) now, as read-only copies. Worked out once per state (the guidance,
-        the step and the error diagnostics all read it): the state's arrays are replaced, never
-        changed in place, so the same arrays mean the same estimate."""
+        """p̂, v̂ and ŵ = Ψ̂ᵀ ϑ(v̂) now, as read-only copies."""
+        return self._basis_and_estimate()[1]
+
+    def _basis_and_estimate(self) -> tuple[np.ndarray, ObserverEstimate]:
+        """ϑ(v̂) and the estimate, worked out once per state: the guidance, the diagnostics and
+        the next step all read them. The state's arrays are replaced, never changed in place, so
+        the same arrays mean the same values."""
         state = (self._position_m, self._velocity_mps, self.network.weights)
-        if self._estimate is None or any(a is not b for a, b in zip(self._estimate[0], state)):
-            values = (self._position_m.copy(), self._velocity_mps.copy(), self.network.output(self._velocity_mps))
-            for array in values:
+        if self._current is None or any(a is not b for a, b in zip(self._current[0], state)):
+            basis = self.network.basis(self._velocity_mps)
+            values = (self._position_m.copy(), self._velocity_mps.copy(), self.network.weights.T @ basis)  # output(v̂), eq. 18
+            for array in (basis, *values):
                 array.flags.writeable = False
-            self._estimate = (state, ObserverEstimate(*values))
-        return self._estimate[1]
+            self._current = (state, basis, ObserverEstimate(*values))
+        return self._current[1], self._current[2]
 
     def step(self, position_m, known_acceleration_mps2, dt: float) -> ObserverEstimate:
         """Advance by dt from the position measured at t_k and the known acceleration B u − E
@@ -282,9 +287,8 @@ class _FiniteTimeObserver:
         known_acceleration = _vector("known_acceleration_mps2", known_acceleration_mps2)
         g = self.gains
         error_signal = tanh_power(position_error, g.exponent)
-        basis = self.network.basis(self._velocity_mps)
-        disturbance = self.network.weights.T @ basis
-        acceleration = (known_acceleration + disturbance
+        basis, estimate = self._basis_and_estimate()
+        acceleration = (known_acceleration + estimate.disturbance_mps2
                         - g.velocity_gain_mps2 * tanh_power(position_error, g.velocity_exponent))
         self._position_m = (self._position_m + dt * (self._velocity_mps - g.position_gain_mps * error_signal)
                             + 0.5 * dt * dt * acceleration)
