@@ -30,7 +30,8 @@ def memoised(sample):
     sample a pure function of time, and every aircraft samples its own and each in-neighbour's
     reference at the same t_k (and at the stamps of their broadcasts), so most calls repeat one
     already made, by this aircraft or another holding an equal reference. The arrays of a sample
-    are shared by those callers and therefore read-only."""
+    are shared by those callers and therefore read-only (a reference with an unhashable field is
+    sampled afresh each call)."""
     @functools.lru_cache(maxsize=SAMPLE_CACHE_SIZE)
     def remembered(reference, t: float) -> ReferenceSample:
         result = sample(reference, t)
@@ -40,7 +41,10 @@ def memoised(sample):
 
     @functools.wraps(sample)
     def wrapper(reference, t: float) -> ReferenceSample:
-        return remembered(reference, t)
+        try:
+            return remembered(reference, t)
+        except TypeError:  # an unhashable field (an array given for a tuple): computed every time
+            return sample(reference, t)
     return wrapper
 
 
