@@ -1,10 +1,21 @@
-"""Benchmark (not a test): lockstep steps per second against N, and real-time load, delivery and
-timer jitter against N, all through the real launcher (N aircraft processes over DDS).
+"""Benchmark (not a test): lockstep steps per second against N, read against the bare rclpy
+ceiling measured in the same run, and real-time load, delivery and timer jitter against N, all
+through the real launcher (N aircraft processes over DDS).
 
-    .venv/bin/python bench/lockstep.py [--quick] [--out bench/results/lockstep.json]
+    .venv/bin/python bench/lockstep.py [--quick] [--sections lockstep,realtime] [--aircraft 2,4,8,16]
+                                       [--repeats R] [--profile N] [--out bench/results/lockstep.json]
 
-Lockstep: N = 2, 4, 8, 16 on the default scenario, 10 s simulated (501 steps at 50 Hz);
-steps/s = steps / wall time from the first to the last recorded message.
+Lockstep: N = 2, 4, 8, 16 on the default scenario, 10 s simulated (500 steps at 50 Hz). Each
+point is measured back to back, R times in alternating order (the medians are reported): our run
+through `swarm.sh`, and the bare ceiling of `bench/bare_lockstep.py` (N processes and a clock
+doing only the tick/ack round trip, same QoS, executor, message types and step count): ticks
+and acks only, with all-to-all Odometry exchange, and with the exchange on the scenario's own
+graph (a ring of 2 in-neighbours). Steps/s is steps / the clock's wall time from tick 0 to the
+last acknowledgement in all of them (ours from the clock's log line; the recording's first-to-last
+message figure is kept beside it). Each point carries its own 3 s host-stall probe and date, so
+a point re-measured alone (--aircraft N) replaces only itself in the results file; a section
+not run (--sections) is kept from the file. --profile N: one more lockstep run of N aircraft
+with uav1 under cProfile, its top functions by own time written to the results.
 Real time: N = 4, 8, 16 at 50 Hz and N = 32 at 20 Hz, 20 s each: CPU load of all aircraft
 and the recorder (share of the machine's cores), neighbour delivery ratio (broadcasts received
 over broadcasts sent to in-neighbours, from the nodes' counters), timer lateness p50/p99/max and
@@ -21,14 +32,23 @@ import subprocess
 import sys
 import tempfile
 import time
+import pstats
+import re
+import statistics
 from pathlib import Path
 
 import yaml
 
+sys.path.remove(str(Path(__file__).resolve().parent))  # bench/planner.py would shadow the planner package
+
+from uav_sim_node.scenario import load  # noqa: E402
+
 REPO = Path(__file__).resolve().parents[1]
 SWARM_SH = REPO / "ros_ws" / "launch" / "swarm.sh"
 DEFAULT = REPO / "ros_ws" / "config" / "default.yaml"
+BARE = REPO / "bench" / "bare_lockstep.py"
 BIN = Path(sys.executable).parent
+CLOCK_LINE = re.compile(r"(\d+) steps in ([0-9.]+) s")
 
 
 def scenario_at_rate(rate_hz: float, workdir: Path) -> Path:
@@ -40,10 +60,10 @@ def scenario_at_rate(rate_hz: float, workdir: Path) -> Path:
     return path
 
 
-def run(scenario: Path, n: int, mode: str, duration_s: float, out: Path) -> dict:
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", UAVSWARM_PYTHON=sys.executable)
+def run(scenario: Path, n: int, mode: str, duration_s: float, out: Path, python: str = sys.executable) -> dict:
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", UAVSWARM_PYTHON=python)
     env.pop("ROS_DOMAIN_ID", None)  # the launcher claims a free one
-    name = f"{mode}_{n}"
+    name = f"{mode}_{n}_{len(list(out.glob(f'{mode}_{n}_*'))) if out.exists() else 0}"
     result = subprocess.run(["bash", str(SWARM_SH), "--scenario", str(scenario), "--aircraft", str(n), "--mode", mode,
                              "--duration", str(duration_s), "--out", str(out), "--name", name],
                             env=env, capture_output=True, text=True, timeout=1800)
@@ -52,7 +72,15 @@ def run(scenario: Path, n: int, mode: str, duration_s: float, out: Path) -> dict
     stats = json.loads(subprocess.run([str(BIN / "uavswarm"), "stats", str(out / name), "--json"], check=True,
                                       capture_output=True, text=True).stdout)
     metadata_cpu = recorder_cpu(out / name)
-    return {"stats": stats, "recorder_cpu_s": metadata_cpu}
+    return {"stats": stats, "recorder_cpu_s": metadata_cpu, "run_dir": out / name}
+
+
+def clock_steps_per_s(run_dir: Path) -> float:
+    """The lockstep clock's own figure: steps / wall time from tick 0 to the last acknowledgement."""
+    match = CLOCK_LINE.search((run_dir / "logs" / "clock.log").read_text())
+    if match is None:
+        raise RuntimeError(f"{run_dir}: no 'N steps in S s' line in logs/clock.log")
+    return int(match[1]) / float(match[2])
 
 
 def recorder_cpu(run_dir: Path) -> float | None:
@@ -78,56 +106,173 @@ def host_stalls(duration_s: float = 10.0, threshold_s: float = 0.005) -> dict:
             "max_stall_ms": 1e3 * max(stalls, default=0.0), "stalled_share": sum(stalls) / duration_s}
 
 
-def lockstep_point(n: int, out: Path, duration_s: float) -> dict:
+def ring_in_degree(n: int) -> int:
+    """The default scenario's in-neighbours per aircraft at N (its graph is a ring)."""
+    in_edges = load(DEFAULT, n).communication.in_edges
+    degrees = {len(edges) for edges in in_edges.values()}
+    if len(degrees) != 1:
+        raise RuntimeError(f"{DEFAULT}: in-degrees {sorted(degrees)} at N={n}: expected one ring in-degree")
+    return degrees.pop()
+
+
+def bare(n: int, steps: int, in_neighbours: int) -> float:
+    out = subprocess.run([sys.executable, str(BARE), "--aircraft", str(n), "--steps", str(steps), "--in-neighbours",
+                          str(in_neighbours), "--json"], check=True, capture_output=True, text=True, timeout=600).stdout
+    return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
+
+
+def ours(n: int, out: Path, duration_s: float) -> dict:
     r = run(DEFAULT, n, "lockstep", duration_s, out)
     s = r["stats"]
-    return {"aircraft": n, "steps": s["steps"], "wall_time_s": s["wall_time_s"], "steps_per_s": s["steps"] / s["wall_time_s"],
-            "real_time_factor": s["real_time_factor"], "broadcasts": s["broadcasts_total"]}
+    return {"steps_per_s": clock_steps_per_s(r["run_dir"]), "recorded_steps_per_s": s["steps"] / s["wall_time_s"],
+            "steps": s["steps"], "broadcasts": s["broadcasts_total"]}
 
 
-def realtime_point(n: int, rate_hz: float, out: Path, duration_s: float, workdir: Path) -> dict:
-    r = run(scenario_at_rate(rate_hz, workdir), n, "realtime", duration_s, out)
-    s = r["stats"]
-    per = s["aircraft"].values()
-    cpu = sum(a["cpu_s"] or 0.0 for a in per) + (r["recorder_cpu_s"] or 0.0)
-    cores = os.cpu_count() or 1
-    return {"aircraft": n, "rate_hz": rate_hz, "duration_s": duration_s, "wall_time_s": s["wall_time_s"],
-            "real_time_factor": s["real_time_factor"], "cpu_load_share_of_machine": cpu / s["wall_time_s"] / cores,
-            "delivery_ratio": s["delivery_ratio"], "broadcasts_lost_to_recorder": sum(a["broadcasts_lost"] or 0 for a in per),
-            "deadline_misses_total": sum(a["deadline_misses"] or 0 for a in per),
-            "lateness_p50_ms_median": 1e3 * sorted(a["lateness_p50_s"] for a in per)[len(s["aircraft"]) // 2],
-            "lateness_p99_ms_worst": 1e3 * max(a["lateness_p99_s"] for a in per),
-            "lateness_max_ms_worst": 1e3 * max(a["max_lateness_s"] for a in per)}
+def lockstep_point(n: int, out: Path, duration_s: float, repeats: int) -> dict:
+    """Ours and the three bare ceilings, R times in alternating order, back to back."""
+    steps = load(DEFAULT, n, duration_s).final_step
+    ring = ring_in_degree(n)
+    measures = {"ours": lambda: ours(n, out, duration_s), "bare_ticks": lambda: bare(n, steps, 0),
+                "bare_exchange_all": lambda: bare(n, steps, n - 1), "bare_exchange_ring": lambda: bare(n, steps, ring)}
+    host = host_stalls(3.0)
+    samples: dict[str, list] = {key: [] for key in measures}
+    for r in range(repeats):
+        for key in (list(measures) if r % 2 == 0 else list(measures)[::-1]):
+            samples[key].append(measures[key]())
+    runs = samples.pop("ours")
+    ours_sps = statistics.median(o["steps_per_s"] for o in runs)
+    ceilings = {key: statistics.median(v) for key, v in samples.items()}
+    return {"aircraft": n, "date": time.strftime("%Y-%m-%d %H:%M:%S"), "host": host, "steps": steps, "repeats": repeats,
+            "ring_in_neighbours": ring, "steps_per_s": ours_sps,
+            "recorded_steps_per_s": statistics.median(o["recorded_steps_per_s"] for o in runs),
+            "real_time_factor": ours_sps * duration_s / steps, "broadcasts": runs[0]["broadcasts"],
+            "samples": {"ours": [o["steps_per_s"] for o in runs], **samples},
+            "ceiling_steps_per_s": ceilings,
+            "fraction_of_ceiling": {key: ours_sps / value for key, value in ceilings.items()}}
+
+
+SPIN_ONCE, PUBLISH = "<built-in method rclpy._rclpy_pybind11.spin_once>", "<built-in method rclpy._rclpy_pybind11.publish>"
+PROFILED = {"tick callback (step, publishing, ack)": ("aircraft.py", "on_tick", "cumulative"),
+            "  of which OnboardStack.step": ("onboard.py", "step", "cumulative"),
+            "  of which rclpy publish": ("~", PUBLISH, "cumulative"),
+            "broadcast callbacks": ("aircraft.py", "on_broadcast", "cumulative"),
+            "executor itself (spin_once outside callbacks)": ("~", SPIN_ONCE, "own")}
+"""What the profile of one aircraft is split into: (file, function, cumulative or own CPU)."""
+
+
+def profile_aircraft(n: int, out: Path, duration_s: float, workdir: Path, top: int = 25) -> dict:
+    """One lockstep run with uav1's process under cProfile on its main thread's CPU time
+    (`time.thread_time`: waiting is not counted, nor Fast DDS's own threads, whose CPU is the
+    process's minus the main thread's), through a wrapper given to the launcher as its Python:
+    uav1's CPU split (PROFILED) per step and its top functions by own CPU time. Start-up (imports,
+    discovery) is in the totals only. The profiler slows the Python code, so read shares."""
+    stats_file, cpu_file = workdir / "uav1.prof", workdir / "uav1.cpu.json"
+    wrapper = workdir / "python-profiling-uav1"
+    profiler = ("import cProfile, json, runpy, sys, time; p = cProfile.Profile(time.thread_time); sys.argv = sys.argv[2:]; p.enable()\n"
+                "try: runpy.run_module(sys.argv[0], run_name='__main__', alter_sys=True)\n"
+                f"finally: p.disable(); p.dump_stats({str(stats_file)!r}); open({str(cpu_file)!r}, 'w').write(json.dumps("
+                "{'process_s': time.process_time(), 'main_thread_s': time.thread_time()}))")
+    wrapper.write_text(f"""#!/bin/bash
+case " $* " in
+  *" -m uav_sim_node.nodes.aircraft "*" --id uav1 "*) exec "{sys.executable}" -c "{profiler}" "$@" ;;
+esac
+exec "{sys.executable}" "$@"
+""")
+    wrapper.chmod(0o755)
+    r = run(DEFAULT, n, "lockstep", duration_s, out, python=str(wrapper))
+    stats = pstats.Stats(str(stats_file))
+    cumulative = {key: sum(ct if which == "cumulative" else tt for (f, _line, name), (_cc, _nc, tt, ct, _callers) in stats.stats.items()
+                           if name == function and (f == "~" if module == "~" else f.endswith(f"/{module}")))
+                  for key, (module, function, which) in PROFILED.items()}
+    cpu = json.loads(cpu_file.read_text())
+    rows = sorted(stats.stats.items(), key=lambda item: item[1][2], reverse=True)[:top]
+    steps = load(DEFAULT, n, duration_s).final_step
+    on_tick = next(key for key in stats.stats if key[0].endswith("/aircraft.py") and key[2] == "on_tick")
+    callees = sorted(((key, ct) for key, (_cc, _nc, _tt, ct, callers) in stats.stats.items() if on_tick in callers
+                      for ct in [callers[on_tick][3]]), key=lambda item: item[1], reverse=True)
+    return {"aircraft": n, "steps": steps, "steps_per_s_under_profile": clock_steps_per_s(r["run_dir"]),
+            "cpu_total_s": stats.total_tt, "process_cpu_s": cpu["process_s"], "dds_threads_cpu_s": cpu["process_s"] - cpu["main_thread_s"],
+            "cpu_s": cumulative, "cpu_per_step_ms": {k: 1e3 * v / steps for k, v in cumulative.items()},
+            "tick_callback_callees_ms_per_step": {f"{Path(f).name}:{line}({name})": 1e3 * ct / steps for (f, line, name), ct in callees},
+            "top_by_own_cpu": [{"function": f"{Path(f).name}:{line}({name})", "calls": nc, "own_s": tt, "cumulative_s": ct}
+                               for (f, line, name), (_cc, nc, tt, ct, _callers) in rows]}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default=str(REPO / "bench" / "results" / "lockstep.json"))
     parser.add_argument("--quick", action="store_true", help="shorter runs (2 s lockstep, 5 s real time)")
+    parser.add_argument("--sections", default="lockstep,realtime", help="which to measure (the others are kept from --out)")
+    parser.add_argument("--aircraft", default="2,4,8,16", help="lockstep N values")
+    parser.add_argument("--repeats", type=int, default=2, help="lockstep: measurements of each kind per point")
+    parser.add_argument("--profile", type=int, default=0, help="lockstep: also profile uav1 in a run of this N (0: no)")
     args = parser.parse_args()
+    sections = set(args.sections.split(","))
     lockstep_s, realtime_s = (2.0, 5.0) if args.quick else (10.0, 20.0)
+    previous = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}
     results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": {"cores": os.cpu_count(), "python": platform.python_version(),
                                                                         "platform": platform.platform()},
-               "host": host_stalls(), "lockstep": [], "realtime": []}
-    h = results["host"]
-    print(f"host      {h['stalls_per_s']:.1f} stalls/s over 5 ms, max {h['max_stall_ms']:.0f} ms, "
-          f"{100 * h['stalled_share']:.1f} % of the time stalled", flush=True)
+               "lockstep": [p for p in previous.get("lockstep", []) if "ceiling_steps_per_s" in p],
+               "realtime": [] if "realtime" in sections else previous.get("realtime", []),
+               "realtime_host": previous.get("realtime_host", previous.get("host")) if "realtime" not in sections else None,
+               "lockstep_profile": previous.get("lockstep_profile")}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for n in (2, 4, 8, 16):
-            point = lockstep_point(n, tmp / "runs", lockstep_s)
-            print(f"lockstep  N={n:>2}: {point['steps_per_s']:7.1f} steps/s", flush=True)
-            results["lockstep"].append(point)
-        for n, rate in ((4, 50.0), (8, 50.0), (16, 50.0), (32, 20.0)):
-            point = realtime_point(n, rate, tmp / "runs", realtime_s, tmp)
-            print(f"realtime  N={n:>2} @ {rate:g} Hz: load {100 * point['cpu_load_share_of_machine']:5.1f} %, "
-                  f"delivery {100 * point['delivery_ratio']:.3f} %, RTF {point['real_time_factor']:.3f}, "
-                  f"lateness p99 {point['lateness_p99_ms_worst']:.1f} ms, misses {point['deadline_misses_total']}", flush=True)
-            results["realtime"].append(point)
+        if "lockstep" in sections:
+            lockstep_section(results, [int(n) for n in args.aircraft.split(",")], tmp, lockstep_s, args.repeats)
+            if args.profile:
+                results["lockstep_profile"] = profile_aircraft(args.profile, tmp / "runs", lockstep_s, tmp)
+                print_profile(results["lockstep_profile"])
+        if "realtime" in sections:
+            results["realtime_host"] = h = host_stalls()
+            print(f"host      {h['stalls_per_s']:.1f} stalls/s over 5 ms, max {h['max_stall_ms']:.0f} ms, "
+                  f"{100 * h['stalled_share']:.1f} % of the time stalled", flush=True)
+            realtime_section(results, tmp, realtime_s)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(results, indent=2))
     print(f"wrote {args.out}")
     return 0
+
+
+AIMS = {"fraction_of_all_to_all_ceiling": 0.5, "steps_per_s": {4: 300.0, 16: 60.0}}
+
+
+def lockstep_section(results: dict, ns: list[int], tmp: Path, lockstep_s: float, repeats: int) -> None:
+    points = {p["aircraft"]: p for p in results["lockstep"]}
+    print(f"lockstep (steps/s, median of {repeats})      ours | bare: ticks  all-to-all  ring | ours/ceiling: all-to-all  ring  ticks", flush=True)
+    for n in ns:
+        p = points[n] = lockstep_point(n, tmp / "runs", lockstep_s, repeats)
+        c, f = p["ceiling_steps_per_s"], p["fraction_of_ceiling"]
+        print(f"  N={n:>2} (host {p['host']['stalls_per_s']:.1f} stalls/s)  {p['steps_per_s']:7.1f} | {c['bare_ticks']:7.1f} "
+              f"{c['bare_exchange_all']:9.1f} {c['bare_exchange_ring']:7.1f} | {100 * f['bare_exchange_all']:8.0f} % "
+              f"{100 * f['bare_exchange_ring']:6.0f} % {100 * f['bare_ticks']:5.0f} %", flush=True)
+    results["lockstep"] = [points[n] for n in sorted(points)]
+    results["lockstep_aims"] = AIMS | {"met": {str(n): {"fraction": points[n]["fraction_of_ceiling"]["bare_exchange_all"] >= 0.5,
+                                                        "steps_per_s": points[n]["steps_per_s"] >= AIMS["steps_per_s"][n]}
+                                               for n in AIMS["steps_per_s"] if n in points}}
+
+
+def print_profile(profile: dict) -> None:
+    print(f"uav1 under cProfile (CPU time) in a lockstep run of N={profile['aircraft']} "
+          f"({profile['steps_per_s_under_profile']:.1f} steps/s under the profiler), {profile['process_cpu_s']:.2f} s CPU in all, "
+          f"{profile['dds_threads_cpu_s']:.2f} s of it in threads other than the main one:")
+    for key, ms in profile["cpu_per_step_ms"].items():
+        print(f"  {ms:6.3f} ms per step  {key}")
+    print("  the tick callback's callees:")
+    for function, ms in profile["tick_callback_callees_ms_per_step"].items():
+        print(f"  {ms:6.3f} ms per step  {function}")
+    print("  top by own CPU time:")
+    for row in profile["top_by_own_cpu"][:15]:
+        print(f"  {row['own_s']:7.3f} s own {row['cumulative_s']:7.3f} s cum {row['calls']:>8}  {row['function']}")
+
+
+def realtime_section(results: dict, tmp: Path, realtime_s: float) -> None:
+    for n, rate in ((4, 50.0), (8, 50.0), (16, 50.0), (32, 20.0)):
+        point = realtime_point(n, rate, tmp / "runs", realtime_s, tmp)
+        print(f"realtime  N={n:>2} @ {rate:g} Hz: load {100 * point['cpu_load_share_of_machine']:5.1f} %, "
+              f"delivery {100 * point['delivery_ratio']:.3f} %, RTF {point['real_time_factor']:.3f}, "
+              f"lateness p99 {point['lateness_p99_ms_worst']:.1f} ms, misses {point['deadline_misses_total']}", flush=True)
+        results["realtime"].append(point)
 
 
 if __name__ == "__main__":
