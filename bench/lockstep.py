@@ -152,10 +152,11 @@ def lockstep_point(n: int, out: Path, duration_s: float, repeats: int) -> dict:
 
 
 SPIN_ONCE, PUBLISH = "<built-in method rclpy._rclpy_pybind11.spin_once>", "<built-in method rclpy._rclpy_pybind11.publish>"
-PROFILED = {"tick callback (step, publishing, ack)": ("aircraft.py", "on_tick", "cumulative"),
+PROFILED = {"try_step (release, step, publishing, ack)": ("aircraft.py", "try_step", "cumulative"),
             "  of which OnboardStack.step": ("onboard.py", "step", "cumulative"),
             "  of which rclpy publish": ("~", PUBLISH, "cumulative"),
-            "broadcast callbacks": ("aircraft.py", "on_broadcast", "cumulative"),
+            "tick callbacks (incl. the steps they release)": ("aircraft.py", "on_tick", "cumulative"),
+            "broadcast callbacks (incl. the steps they release)": ("aircraft.py", "on_broadcast", "cumulative"),
             "executor itself (spin_once outside callbacks)": ("~", SPIN_ONCE, "own")}
 """What the profile of one aircraft is split into: (file, function, cumulative or own CPU)."""
 
@@ -187,13 +188,13 @@ exec "{sys.executable}" "$@"
     cpu = json.loads(cpu_file.read_text())
     rows = sorted(stats.stats.items(), key=lambda item: item[1][2], reverse=True)[:top]
     steps = load(DEFAULT, n, duration_s).final_step
-    on_tick = next(key for key in stats.stats if key[0].endswith("/aircraft.py") and key[2] == "on_tick")
-    callees = sorted(((key, ct) for key, (_cc, _nc, _tt, ct, callers) in stats.stats.items() if on_tick in callers
-                      for ct in [callers[on_tick][3]]), key=lambda item: item[1], reverse=True)
+    try_step = next(key for key in stats.stats if key[0].endswith("/aircraft.py") and key[2] == "try_step")
+    callees = sorted(((key, callers[try_step][3]) for key, (_cc, _nc, _tt, _ct, callers) in stats.stats.items() if try_step in callers),
+                     key=lambda item: item[1], reverse=True)
     return {"aircraft": n, "steps": steps, "steps_per_s_under_profile": clock_steps_per_s(r["run_dir"]),
             "cpu_total_s": stats.total_tt, "process_cpu_s": cpu["process_s"], "dds_threads_cpu_s": cpu["process_s"] - cpu["main_thread_s"],
             "cpu_s": cumulative, "cpu_per_step_ms": {k: 1e3 * v / steps for k, v in cumulative.items()},
-            "tick_callback_callees_ms_per_step": {f"{Path(f).name}:{line}({name})": 1e3 * ct / steps for (f, line, name), ct in callees},
+            "try_step_callees_ms_per_step": {f"{Path(f).name}:{line}({name})": 1e3 * ct / steps for (f, line, name), ct in callees},
             "top_by_own_cpu": [{"function": f"{Path(f).name}:{line}({name})", "calls": nc, "own_s": tt, "cumulative_s": ct}
                                for (f, line, name), (_cc, nc, tt, ct, _callers) in rows]}
 
@@ -258,8 +259,8 @@ def print_profile(profile: dict) -> None:
           f"{profile['dds_threads_cpu_s']:.2f} s of it in threads other than the main one:")
     for key, ms in profile["cpu_per_step_ms"].items():
         print(f"  {ms:6.3f} ms per step  {key}")
-    print("  the tick callback's callees:")
-    for function, ms in profile["tick_callback_callees_ms_per_step"].items():
+    print("  try_step's callees:")
+    for function, ms in profile["try_step_callees_ms_per_step"].items():
         print(f"  {ms:6.3f} ms per step  {function}")
     print("  top by own CPU time:")
     for row in profile["top_by_own_cpu"][:15]:
