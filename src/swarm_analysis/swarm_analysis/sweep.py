@@ -6,7 +6,9 @@
 A case is the scenario file with values set at key paths (`uav_sim_node.scenario.with_values`: the
 keys a validation error names, `communication.trigger.policy`, `aircraft[1].mass_kg`); the cases
 are the product of every `--grid` axis, `--seeds N` being one more axis, `disturbance.seed` =
-0..N-1. Values are JSON where they parse as JSON (`0.5`, `1e-3`, `true`, `[1, 2, 3]`), else YAML
+0..N-1. One key is not a key path: `aircraft` (`--grid aircraft=4,8,16`) is the roster size, what
+`--aircraft N` gives `sim` (the listed aircraft, then the `generate:` rule's); its case files keep
+the file's roster and their replay line says `--aircraft N`. Values are JSON where they parse as JSON (`0.5`, `1e-3`, `true`, `[1, 2, 3]`), else YAML
 (`periodic`, `{type: none}`); commas inside brackets do not split them. Every case is validated
 whole before any runs, so a bad key or value stops the sweep with an error naming it.
 
@@ -23,7 +25,8 @@ its `run_stats` give the row and the recording is removed, so a worker on anothe
 shared disk. A case fails when it raises, when a pair came within the safety distance r̲_ij
 (`collisions`), or when an aircraft came within r̲_io of an obstacle (`obstacle_violations`); its
 scenario file is saved whole in DIR/failures/CASE.yaml, and `uavswarm sim --scenario` on that
-file runs the same case.
+file (with the `--aircraft N` of its replay line, when the sweep sets the roster size) runs the
+same case.
 
 Executors (anything with `concurrent.futures`' `submit`): `local`, a process pool of K workers
 (default: the CPU count); `dask://HOST:PORT`, the scheduler of a dask.distributed cluster through
@@ -58,6 +61,8 @@ from .results import RunStats, run_stats
 from .tables import Column, render
 
 SEED_KEY = "disturbance.seed"
+ROSTER_KEY = "aircraft"
+"""The grid key of the roster size (`--aircraft N`), applied when the case is resolved."""
 OK = "ok"
 OUTCOME_FIELDS = ("status", "failure", "collisions", "min_separation_m", "min_separation_pair", "min_separation_t_s",
                   "safety_distance_m", "obstacle_violations", "broadcasts_total", "broadcasts_if_periodic", "tracking_rms_max_m",
@@ -70,6 +75,14 @@ class Case:
     name: str
     values: tuple[tuple[str, Any], ...]  # (key path, value) of each axis
     text: str  # the case's scenario file, whole
+    aircraft: Optional[int] = None  # the roster size, as `--aircraft N` (None: the file's list)
+
+    def scenario(self) -> Scenario:
+        return resolve(self.text, self.aircraft)
+
+    @property
+    def replay_options(self) -> str:
+        return "" if self.aircraft is None else f" --aircraft {self.aircraft}"
 
 
 @dataclass(frozen=True)
@@ -138,20 +151,26 @@ def plan(text: str, axes: list[tuple[str, list]], seeds: Optional[int] = None) -
         name = f"case_{index:04d}"
         header = f"# uavswarm sweep {name}: " + ", ".join(f"{k} = {json.dumps(v)}" for k, v in values) + "\n"
         if seeds is not None and dict(values)[SEED_KEY] == 0:  # the first seed of a grid point: is anything random there?
-            unseeded = Case(name, values[:-1], with_values(text, dict(values[:-1])))
-            if not is_seeded(_validated(unseeded)):
+            if not is_seeded(_validated(case_of(name, values[:-1], text))):
                 raise ScenarioError("--seeds", seeds, f"a scenario with something random in it; in {name} nothing is: only the gusts "
                                                       "of a wind disturbance with turbulence are seeded (disturbance.seed). Sweep key "
                                                       "paths with --grid instead")
-        case = Case(name, values, header + with_values(text, dict(values)))
+        case = case_of(name, values, text, header)
         _validated(case)
         cases.append(case)
     return cases
 
 
+def case_of(name: str, values: tuple[tuple[str, Any], ...], text: str, header: str = "") -> Case:
+    """The case that sets `values` in the scenario file `text`: key paths in the file, the roster
+    size (ROSTER_KEY) as the `--aircraft` override."""
+    paths = {key: value for key, value in values if key != ROSTER_KEY}
+    return Case(name, values, header + with_values(text, paths), dict(values).get(ROSTER_KEY))
+
+
 def _validated(case: Case) -> Scenario:
     try:
-        return resolve(case.text)
+        return case.scenario()
     except ScenarioError as err:
         values = ", ".join(f"{k}={json.dumps(v)}" for k, v in case.values)
         raise ScenarioError(err.key, err.value, f"{err.expected} (in {case.name}: {values})") from None
@@ -169,7 +188,7 @@ def run_case(case: Case) -> CaseResult:
     wall, cpu = time.perf_counter(), time.process_time()
     with tempfile.TemporaryDirectory(prefix="uavswarm-sweep-") as scratch:
         try:
-            run_dir = run_inprocess(resolve(case.text), Path(scratch) / case.name)
+            run_dir = run_inprocess(case.scenario(), Path(scratch) / case.name)
             outcome = outcome_of(run_stats(run_dir))
         except Exception as err:  # noqa: BLE001 - a case that raises is a failing case, reported with its error
             outcome = {**dict.fromkeys(OUTCOME_FIELDS), "status": "error", "failure": f"{type(err).__name__}: {err}"}
@@ -278,7 +297,7 @@ def run_cases(cases: list[Case], executor: Executor, out: Path, progress: Progre
 def save_failure(out: Path, case: Case, result: CaseResult) -> Path:
     path = out / "failures" / f"{case.name}.yaml"
     why = "\n".join(f"# {line}" for line in f"{result.outcome['status']}: {result.outcome['failure']}".splitlines())
-    write_atomically(path, f"{why}\n# replay: uavswarm sim --scenario {path.name}\n{case.text}")
+    write_atomically(path, f"{why}\n# replay: uavswarm sim --scenario {path.name}{case.replay_options}\n{case.text}")
     return path
 
 

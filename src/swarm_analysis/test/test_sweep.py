@@ -118,6 +118,7 @@ def test_seeds_on_a_scenario_without_gusts_are_refused(tmp_path, capsys):
     ("aircraft[7].mass_kg=200", "aircraft[7].mass_kg"),
     ("duration_s", "--grid"),
     ("disturbance.seed=1,2 --seeds 2", "disturbance.seed = None: expected one axis per key"),
+    ("aircraft=4,0", "--aircraft = 0: expected an integer ≥ 1"),
 ])
 def test_a_bad_key_or_value_stops_the_sweep_before_any_case_runs(tmp_path, capsys, grid, named):
     out = tmp_path / "out"
@@ -138,6 +139,25 @@ def test_a_bad_executor_is_refused_before_any_case_runs(tmp_path, capsys, execut
     assert main(["sweep", "--scenario", str(DEFAULT), "--grid", "duration_s=1", *executor, "--out", str(out)]) == 2
     assert named in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_the_roster_size_is_an_axis_and_its_failing_case_replays_with_it(tmp_path):
+    """`--grid aircraft=2,5`: N aircraft fly (periodic broadcasts: N · 50 per second at 50 Hz);
+    at r = 2000 m every pair of the 5 collides (the geometry of the module docstring: all
+    within the 1080 m diameter), and the saved case replays with the `--aircraft 5` it names."""
+    out = tmp_path / "out"
+    grid = ["--grid", "aircraft=2,5", "--grid", "duration_s=0.2", "--grid", "safety_distance_m=2000"]
+    assert main(["sweep", "--scenario", str(DEFAULT), *grid, "--workers", "1", "--out", str(out)]) == 1
+    rows = rows_of(out / "results.csv")
+    assert [int(r["aircraft"]) for r in rows] == [2, 5]
+    assert [int(r["broadcasts_total"]) for r in rows] == [2 * 10, 5 * 10]
+    assert [int(r["collisions"]) for r in rows] == [math.comb(2, 2), math.comb(5, 2)]
+    saved = out / "failures" / "case_0001.yaml"
+    assert "# replay: uavswarm sim --scenario case_0001.yaml --aircraft 5\n" in saved.read_text()
+    assert main(["sim", "--scenario", str(saved), "--aircraft", "5", "--out", str(tmp_path), "--name", "replay"]) == 0
+    replayed = outcome_of(run_stats(tmp_path / "replay"))
+    assert replayed["min_separation_m"] == float(rows[1]["min_separation_m"])
+    assert replayed["collisions"] == int(rows[1]["collisions"])
 
 
 def test_grid_values_parse_as_json_then_yaml():
