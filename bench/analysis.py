@@ -1,4 +1,4 @@
-"""Benchmark (not a test): how fast `uavswarm stats` reads a recording, before and after the codec reader.
+"""Benchmark (not a test): how fast `uavswarm stats` reads a recording, before and after a change of the reader.
 
     .venv/bin/python bench/analysis.py [--run RUN_DIR] [--before SRC_ROOT] [--repeats N] [--out bench/results/analysis.json]
 
@@ -6,14 +6,15 @@ The recording: RUN_DIR, or a fresh in-process run of ros_ws/config/default.yaml 
 10 s (25,195 messages, as the issue's profile). Measured, each figure the median over repeats whose
 order alternates between the two code trees, so both see the same load on the two shared cores:
 - `stats` wall time: `python -m swarm_analysis.cli stats RUN` as a subprocess, interpreter start and
-  imports included, for this tree and SRC_ROOT's (a checkout of the code before the codec reader,
-  e.g. a worktree at the commit before; without --before only this tree is timed). The two outputs
-  must be byte-identical;
+  imports included, for this tree and SRC_ROOT's (a checkout of the code before the change, e.g.
+  a worktree at the commit before, or main; without --before only this tree is timed). The two
+  outputs must be byte-identical;
 - `run_stats(RUN)` alone, timed inside a subprocess of each tree after its imports (and one warm-up
   call): messages/s = the recording's messages over that wall time;
-- in this process: `read_recording`, mcap's bare `iter_messages` pass in log-time order (what a
-  one-pass read with mcap's reader costs before any decoding), and the pure-Python `mcap_ros2`
-  decoding pass the reader made before.
+- in this process: `read_recording`, the reader's message pass alone (`mcap_messages`: chunks
+  walked with struct), mcap's bare `iter_messages` pass in log-time order (what the same pass
+  costs with mcap's reader, as the reader did before), and the pure-Python `mcap_ros2` decoding
+  pass the reader made before the codec.
 Aim (issue 13): `stats` ≥ 200,000 messages/s.
 """
 from __future__ import annotations
@@ -35,6 +36,7 @@ import numpy as np  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 
+from swarm_analysis.mcap_messages import messages_in_log_time_order  # noqa: E402
 from swarm_analysis.reader import read_recording  # noqa: E402
 from uav_sim_node.recording import mcap_path_of  # noqa: E402
 from uav_sim_node.runner import run_inprocess  # noqa: E402
@@ -88,6 +90,11 @@ def iterate(run) -> None:
             pass
 
 
+def walk_chunks(run) -> None:
+    with open(mcap_path_of(run), "rb") as f:
+        messages_in_log_time_order(f)
+
+
 def mcap_ros2_decode(run) -> None:
     with open(mcap_path_of(run), "rb") as f:
         for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(log_time_order=True):
@@ -102,7 +109,7 @@ def summary(walls: list[float], messages: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, help="a recording (default: a fresh 16-aircraft 10 s default run)")
-    parser.add_argument("--before", type=Path, help="root of a checkout of the code before the codec reader")
+    parser.add_argument("--before", type=Path, help="root of a checkout of the code before the change (e.g. /work/main)")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "results" / "analysis.json")
     args = parser.parse_args()
@@ -113,13 +120,14 @@ def main() -> None:
         trees = {"after": REPO, **({"before": args.before} if args.before else {})}
         cli, analysis = {name: [] for name in trees}, {name: [] for name in trees}
         outputs = {}
-        in_process = {"read_recording": [], "mcap_iter_messages": []}
+        in_process = {"read_recording": [], "mcap_messages_pass": [], "mcap_iter_messages": []}
         for _ in range(args.repeats):
             for name, root in trees.items():
                 wall, outputs[name] = cli_stats(root, run)
                 cli[name].append(wall)
                 analysis[name].append(run_stats_wall(root, run))
             in_process["read_recording"].append(timed(lambda: read_recording(run)))
+            in_process["mcap_messages_pass"].append(timed(lambda: walk_chunks(run)))
             in_process["mcap_iter_messages"].append(timed(lambda: iterate(run)))
         if args.before and outputs["before"] != outputs["after"]:
             raise SystemExit("stats output differs between the two trees")

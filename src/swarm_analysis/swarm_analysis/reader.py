@@ -6,11 +6,12 @@ names it used in its facts (`topic_names`), and they are mapped back.
 Everything downstream is computed from the MCAP alone: the recorder's counts are what crossed
 the wire, the aircraft's last diagnostics are their own counters.
 
-The file is read once with mcap's reader and no message decoder: every topic is counted, and only
-the aircraft topics the analysis reads (`DECODED_TYPES`) are decoded, straight from their CDR
-bytes with `uav_sim_node.codec` (states, broadcasts and commands a topic at a time as numpy
-arrays). Messages are taken in mcap's log-time order (`log_time_order=True`): ties in file order.
-The numbers are those of mcap_ros2's decoder, bit for bit (test_reader checks it).
+The messages are read once (`mcap_messages`: the chunks through mcap's summary and record
+parser, their Message records cut out with struct) with no message decoder: every topic is
+counted, and only the aircraft topics the analysis reads (`DECODED_TYPES`) are decoded, straight
+from their CDR bytes with `uav_sim_node.codec` (states, broadcasts and commands a topic at a time
+as numpy arrays). Messages are taken in mcap's log-time order (`log_time_order=True`): ties in
+file order. The numbers are those of mcap_ros2's decoder, bit for bit (test_reader checks it).
 """
 from __future__ import annotations
 
@@ -21,13 +22,13 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from mcap.reader import make_reader
-
 from uav_sim_node import codec
 from uav_sim_node.frames import rotation_from_quaternion
 from uav_sim_node.recording import RecordingError, mcap_path_of, read_attachment, read_metadata
 from uav_sim_node.scenario import Scenario, parse, resolve
 from uav_sim_node.scenario_upgrade import is_first_layout, upgrade
+
+from .mcap_messages import McapLayoutError, messages_in_log_time_order
 
 DECODED_TYPES = {"state": codec.ODOMETRY, "broadcast": codec.ODOMETRY, "cmd": "geometry_msgs/msg/Vector3Stamped",
                  "diagnostics": "diagnostic_msgs/msg/DiagnosticArray"}
@@ -127,39 +128,26 @@ def aircraft_topic(topic: str) -> tuple[str | None, str | None]:
 def _recorded_payloads(run, documented: dict[str, str]) -> tuple[Counter, dict]:
     """One pass over the recording: messages per topic (documented names), and the CDR bytes of
     the decoded topics, leaf → aircraft → payloads in log-time order ("diagnostics": one list
-    of every aircraft's, in log-time order across them, as a status's last value is the latest).
-
-    mcap's reader yields a seeking read's messages in chunk-index order; sorting them stably by
-    log time then gives mcap's log-time order (ties by chunk offset, then place in the chunk),
-    without its priority queue, when the chunk indexes are in file order, as a writer puts them.
-    Otherwise mcap orders them (and the sort keeps its order)."""
+    of every aircraft's, in log-time order across them, as a status's last value is the latest)."""
     path = mcap_path_of(run)
     with open(path, "rb") as f:
-        reader = make_reader(f)
-        records = list(reader.iter_messages(log_time_order=not _chunks_in_file_order(reader.get_summary())))
-    records.sort(key=_log_time)
-    counts: Counter[str] = Counter()
+        try:
+            channels, messages = messages_in_log_time_order(f)
+        except McapLayoutError as err:
+            raise RecordingError(f"{path}: {err}") from None
     payloads = {leaf: defaultdict(list) for leaf in DECODED_TYPES if leaf != "diagnostics"}
     payloads["diagnostics"] = []
-    routes: dict[int, tuple[str, list | None]] = {}
-    for schema, channel, message in records:
-        route = routes.get(channel.id)
-        if route is None:
-            route = routes[channel.id] = _route(path, schema, channel, documented, payloads)
-        topic, sink = route
-        counts[topic] += 1
-        if sink is not None:
-            sink.append(message.data)
+    per_channel = Counter(channel_id for _, channel_id, _ in messages)
+    routes = {cid: _route(path, *channels[cid], documented, payloads) for cid in per_channel}
+    counts: Counter[str] = Counter()
+    for cid, n in per_channel.items():
+        counts[routes[cid][0]] += n
+    sinks = {cid: sink.append for cid, (_, sink) in routes.items() if sink is not None}
+    for _, channel_id, data in messages:
+        append = sinks.get(channel_id)
+        if append is not None:
+            append(data)
     return counts, payloads
-
-
-def _chunks_in_file_order(summary) -> bool:
-    offsets = [] if summary is None else [index.chunk_start_offset for index in summary.chunk_indexes]
-    return all(a < b for a, b in zip(offsets, offsets[1:]))
-
-
-def _log_time(record) -> int:
-    return record[2].log_time
 
 
 def _route(path: Path, schema, channel, documented: dict[str, str], payloads: dict) -> tuple[str, list | None]:
