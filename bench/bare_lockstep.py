@@ -1,7 +1,7 @@
 """The bare rclpy lockstep ceiling (issue 13, item 7): what N processes and a clock doing nothing
 but the lockstep round trip reach on this machine, to read `bench/lockstep.py`'s figures against.
 
-    .venv/bin/python bench/bare_lockstep.py --aircraft N [--steps K] [--in-neighbours M] [--raw] [--json]
+    .venv/bin/python bench/bare_lockstep.py --aircraft N [--steps K] [--in-neighbours M] [--raw] [--mirror] [--json]
 
 What is the same as in a uavswarm lockstep run (`nodes/clock.py`, `nodes/aircraft.py`): one
 process per aircraft and one clock process, each one node on an EventsExecutor driven by
@@ -16,7 +16,13 @@ N−1 is all to all); at tick k it waits until it holds every in-neighbour's bro
 Typed messages by default (rclpy serialises and deserialises each Odometry); --raw publishes
 pre-serialised bytes and subscribes raw (the transport alone, no (de)serialisation).
 What is left out, by design: the step itself, the state/cmd/diagnostics topics, /clock, the
-recorder and its acks.
+recorder and its acks. --mirror puts the messages back, so that what remains between it and a
+uavswarm run is the Python of the step: every aircraft also publishes an Odometry on `state` and a
+Vector3Stamped on `cmd` per step and hears `/clock` (rosgraph_msgs/Clock), which the clock
+publishes with every tick; and a recorder process (niced by 10, as the launcher runs ours) hears
+every state, command, broadcast and tick (raw subscriptions, as ours) and counts them. The clock
+does not wait for it (ours lets the recorder lag by 10 steps, so it rarely waits), and the
+diagnostics (one message per aircraft per 50 steps) are left out.
 
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID claimed with
 `python -m uav_sim_node.domain claim --owner PID` (released at the end); every process started is
@@ -56,8 +62,10 @@ class BareAircraft:
     """Acknowledges tick k once it holds every in-neighbour's broadcasts of steps ≤ k−1 (with
     exchange, m ≥ 1), broadcasting its own for step k first."""
 
-    def __init__(self, session, index: int, n: int, steps: int, m: int, raw: bool):
+    def __init__(self, session, index: int, n: int, steps: int, m: int, raw: bool, mirror: bool):
+        from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
+        from rosgraph_msgs.msg import Clock
         from std_msgs.msg import UInt64MultiArray
         from uav_sim_node.nodes.runtime import SWARM_QOS
 
@@ -76,13 +84,20 @@ class BareAircraft:
         self.odometry = Odometry()
         self.odometry.header.frame_id, self.odometry.child_frame_id = "world", f"{aircraft_id}/base_link"
         self.raw = raw
+        self.mirrored = {}
+        if mirror:
+            self.subscriptions.append(node.create_subscription(Clock, "/clock", lambda _m: None, SWARM_QOS))
+            self.mirrored = {node.create_publisher(Odometry, f"/{aircraft_id}/state", SWARM_QOS): self.odometry,
+                             node.create_publisher(Vector3Stamped, f"/{aircraft_id}/cmd", SWARM_QOS): Vector3Stamped()}
         self.pending_step: int | None = None
         self.started = self.finished = False
 
     def matched(self) -> bool:
         from uav_sim_node.nodes.runtime import matched
 
-        publishers = {self.ack: 1, **({self.broadcast: self.out_degree} if self.broadcast else {})}
+        recorder = 1 if self.mirrored else 0
+        publishers = {self.ack: 1, **({self.broadcast: self.out_degree + recorder} if self.broadcast else {}),
+                      **{p: 1 for p in self.mirrored}}
         return matched(publishers, {s: 1 for s in self.subscriptions})
 
     def announce_ready(self) -> None:
@@ -111,6 +126,8 @@ class BareAircraft:
         if k is None or any(n < k for n in self.received.values()):
             return
         self.pending_step = None
+        for publisher, msg in self.mirrored.items():
+            publisher.publish(msg)
         if self.broadcast is not None:
             self.publish_broadcast(k)
         self.publish_ack(k, k + 1 if self.broadcast is not None else 0)
@@ -132,22 +149,63 @@ class BareAircraft:
         self.announce_ready()
         self.session.spin_until(lambda: self.finished)
         announcer.cancel()
-        flush([self.ack] + ([self.broadcast] if self.broadcast else []))
+        flush([self.ack, *self.mirrored] + ([self.broadcast] if self.broadcast else []))
+
+
+class BareRecorder:
+    """--mirror: hears every state, command, broadcast and tick (raw), counts them, and ends once
+    the end tick and all (K+1 of each per aircraft) are in."""
+
+    def __init__(self, session, n: int, steps: int, m: int):
+        from geometry_msgs.msg import Vector3Stamped
+        from nav_msgs.msg import Odometry
+        from std_msgs.msg import UInt64MultiArray
+        from uav_sim_node.nodes.runtime import SWARM_QOS
+
+        node, self.session = session.node, session
+        self.expected = n * (steps + 1) * (2 + (m > 0))
+        self.heard, self.ended = 0, False
+        self.steps = steps
+        self.ack = node.create_publisher(UInt64MultiArray, "/recorder/ack", SWARM_QOS)
+        topics = [(t, f"/{a}/{leaf}") for a in aircraft_ids(n) for leaf, t in
+                  (("state", Odometry), ("cmd", Vector3Stamped), *((("broadcast", Odometry),) if m else ()))]
+        self.subscriptions = [node.create_subscription(t, name, self.on_message, SWARM_QOS, raw=True) for t, name in topics]
+        self.subscriptions.append(node.create_subscription(UInt64MultiArray, "/lockstep/tick", self.on_tick, SWARM_QOS))
+        self.ack_message = UInt64MultiArray(data=[READY_STEP, 0])
+
+    def on_message(self, _data) -> None:
+        self.heard += 1
+
+    def on_tick(self, msg) -> None:
+        self.ended = int(msg.data[0]) > self.steps
+
+    def run(self) -> None:
+        from uav_sim_node.nodes.runtime import matched
+
+        if not self.session.spin_until(lambda: matched({self.ack: 1}, {s: 1 for s in self.subscriptions}), DISCOVERY_TIMEOUT_S):
+            raise TimeoutError(f"recorder: publishers not discovered within {DISCOVERY_TIMEOUT_S} s")
+        announcer = self.session.node.create_timer(0.2, lambda: self.ack.publish(self.ack_message))
+        self.session.spin_until(lambda: self.ended and self.heard >= self.expected)
+        announcer.cancel()
 
 
 class BareClock:
     """Ticks k+1 once every aircraft acknowledged k; tick K+1 ends the run."""
 
-    def __init__(self, session, n: int, steps: int, exchange: bool):
+    def __init__(self, session, n: int, steps: int, exchange: bool, mirror: bool):
+        from rosgraph_msgs.msg import Clock
         from std_msgs.msg import UInt64MultiArray
         from uav_sim_node.nodes.runtime import SWARM_QOS
 
         node, self.session = session.node, session
         self.ids, self.steps, self.exchange = aircraft_ids(n), steps, exchange
+        self.participants = (*self.ids, *(("recorder",) if mirror else ()))
         self.tick_message = UInt64MultiArray()
         self.tick_publisher = node.create_publisher(UInt64MultiArray, "/lockstep/tick", SWARM_QOS)
+        self.clock_publisher = node.create_publisher(Clock, "/clock", SWARM_QOS) if mirror else None
+        self.clock_message = Clock()
         self.subscriptions = [node.create_subscription(UInt64MultiArray, f"/{a}/ack", lambda m, a=a: self.on_ack(a, m), SWARM_QOS)
-                              for a in self.ids]
+                              for a in self.participants]
         self.ready: set[str] = set()
         self.acked: set[str] = set()
         self.current = -1
@@ -156,7 +214,7 @@ class BareClock:
         step = int(msg.data[0])
         if step == READY_STEP:
             self.ready.add(aircraft)
-        elif step == self.current:
+        elif step == self.current and aircraft != "recorder":
             self.acked.add(aircraft)
             if len(self.acked) == len(self.ids):
                 self.tick(self.current + 1)
@@ -166,35 +224,40 @@ class BareClock:
         counts = k if self.exchange else 0  # every aircraft has broadcast once per step before k
         self.tick_message.data = [k, *(counts for _ in self.ids)]
         self.tick_publisher.publish(self.tick_message)
+        if self.clock_publisher is not None:
+            self.clock_message.clock.sec, self.clock_message.clock.nanosec = divmod(k * 20_000_000, 1_000_000_000)
+            self.clock_publisher.publish(self.clock_message)
 
     def run(self) -> float:
         """Wall time (s) from tick 0 to the last aircraft's acknowledgement of step K."""
         from uav_sim_node.nodes.runtime import flush
 
-        n = len(self.ids)
+        n = len(self.participants)
         if not self.session.spin_until(lambda: len(self.ready) == n and self.tick_publisher.get_subscription_count() >= n,
                                        DISCOVERY_TIMEOUT_S):
-            raise TimeoutError(f"clock: not ready within {DISCOVERY_TIMEOUT_S} s: {sorted(set(self.ids) - self.ready)}")
+            raise TimeoutError(f"clock: not ready within {DISCOVERY_TIMEOUT_S} s: {sorted(set(self.participants) - self.ready)}")
         start = time.perf_counter()
         self.tick(0)
         self.session.spin_until(lambda: self.current > self.steps)
         wall = time.perf_counter() - start
-        flush([self.tick_publisher])
+        flush([self.tick_publisher, *([self.clock_publisher] if self.clock_publisher else [])])
         return wall
 
 
 def run_role(args) -> int:
     from uav_sim_node.nodes.runtime import EXIT_FAILED, EXIT_INTERRUPTED, Interrupted, node_session
 
-    name = "lockstep_clock" if args.role == "clock" else "aircraft"
-    namespace = "" if args.role == "clock" else f"/uav{args.index}"
+    name = {"clock": "lockstep_clock", "aircraft": "aircraft", "recorder": "recorder"}[args.role]
+    namespace = f"/uav{args.index}" if args.role == "aircraft" else ""
     with node_session(name, [], namespace) as session:
         try:
             if args.role == "clock":
-                wall = BareClock(session, args.aircraft, args.steps, args.in_neighbours > 0).run()
+                wall = BareClock(session, args.aircraft, args.steps, args.in_neighbours > 0, args.mirror).run()
                 print(json.dumps({"steps": args.steps, "wall_time_s": wall}), flush=True)
+            elif args.role == "recorder":
+                BareRecorder(session, args.aircraft, args.steps, args.in_neighbours).run()
             else:
-                BareAircraft(session, args.index, args.aircraft, args.steps, args.in_neighbours, args.raw).run()
+                BareAircraft(session, args.index, args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror).run()
         except Interrupted:
             return EXIT_INTERRUPTED
         except TimeoutError as err:
@@ -204,15 +267,16 @@ def run_role(args) -> int:
 
 
 # -- one measurement --------------------------------------------------------------------------
-def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False, timeout_s: float = 240.0) -> dict:
+def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False, mirror: bool = False, timeout_s: float = 240.0) -> dict:
     """One bare lockstep run of `n` aircraft and `steps` steps in a domain of its own, each
-    aircraft hearing `in_neighbours` others' broadcasts (0: ticks and acks only): steps/s."""
+    aircraft hearing `in_neighbours` others' broadcasts (0: ticks and acks only), with `mirror`
+    a uavswarm run's other messages and recorder too: steps/s."""
     python = sys.executable
     domain = subprocess.run([python, "-m", "uav_sim_node.domain", "claim", "--owner", str(os.getpid())], check=True,
                             capture_output=True, text=True).stdout.strip()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=domain)
     common = [python, __file__, "--aircraft", str(n), "--steps", str(steps), "--in-neighbours", str(in_neighbours),
-              *(["--raw"] if raw else [])]
+              *(["--raw"] if raw else []), *(["--mirror"] if mirror else [])]
     started_at = time.time()
     processes: list[subprocess.Popen] = []
     with tempfile.TemporaryFile("w+") as errors:
@@ -221,16 +285,19 @@ def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False,
             processes.append(clock)
             processes += [subprocess.Popen([*common, "--role", "aircraft", "--index", str(k)], env=env, stdout=subprocess.DEVNULL,
                                            stderr=errors) for k in range(1, n + 1)]
+            if mirror:
+                processes.append(subprocess.Popen(["nice", "-n", "10", *common, "--role", "recorder"], env=env, stdout=subprocess.DEVNULL,
+                                                  stderr=errors))
             out, _ = clock.communicate(timeout=timeout_s)
             if clock.returncode != 0:
                 errors.seek(0)
-                raise RuntimeError(f"bare lockstep N={n} in-neighbours={in_neighbours} raw={raw}: clock exited {clock.returncode}\n{errors.read()[-3000:]}")
+                raise RuntimeError(f"bare lockstep N={n} in-neighbours={in_neighbours} raw={raw} mirror={mirror}: clock exited {clock.returncode}\n{errors.read()[-3000:]}")
             result = json.loads(out.strip().splitlines()[-1])
         finally:
             stop(processes)
             subprocess.run([python, "-m", "uav_sim_node.shm", "--since", str(started_at)], check=False)
             subprocess.run([python, "-m", "uav_sim_node.domain", "release", domain], check=False)
-    return {"aircraft": n, "in_neighbours": in_neighbours, "raw": raw, "steps": steps, "wall_time_s": result["wall_time_s"],
+    return {"aircraft": n, "in_neighbours": in_neighbours, "raw": raw, "mirror": mirror, "steps": steps, "wall_time_s": result["wall_time_s"],
             "steps_per_s": steps / result["wall_time_s"]}
 
 
@@ -256,7 +323,8 @@ def main(argv=None) -> int:
                         "(ring graph; N-1: all to all; 0: no exchange)")
     parser.add_argument("--raw", action="store_true", help="exchange serialised bytes (no rclpy (de)serialisation)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--role", choices=("clock", "aircraft"), help=argparse.SUPPRESS)
+    parser.add_argument("--mirror", action="store_true", help="also the state/cmd/clock messages and a recorder, as a uavswarm run")
+    parser.add_argument("--role", choices=("clock", "aircraft", "recorder"), help=argparse.SUPPRESS)
     parser.add_argument("--index", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.aircraft < 1 or args.steps < 1:
@@ -265,8 +333,9 @@ def main(argv=None) -> int:
         parser.error(f"--in-neighbours = {args.in_neighbours}: expected 0 .. {args.aircraft - 1} (N − 1)")
     if args.role:
         return run_role(args)
-    result = measure(args.aircraft, args.steps, args.in_neighbours, args.raw)
-    print(json.dumps(result) if args.json else f"bare lockstep N={args.aircraft} in-neighbours={args.in_neighbours} raw={args.raw}: "
+    result = measure(args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror)
+    print(json.dumps(result) if args.json else f"bare lockstep N={args.aircraft} in-neighbours={args.in_neighbours} raw={args.raw} "
+          f"mirror={args.mirror}: "
           f"{result['steps_per_s']:.1f} steps/s")
     return 0
 
