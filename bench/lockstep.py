@@ -9,8 +9,9 @@ Lockstep: N = 2, 4, 8, 16 on the default scenario, 10 s simulated (500 steps at 
 point is measured back to back, R times in alternating order (the medians are reported): our run
 through `swarm.sh`, and the bare ceiling of `bench/bare_lockstep.py` (N processes and a clock
 doing only the tick/ack round trip, same QoS, executor, message types and step count): ticks
-and acks only, with all-to-all Odometry exchange, and with the exchange on the scenario's own
-graph (a ring of 2 in-neighbours). Steps/s is steps / the clock's wall time from tick 0 to the
+and acks only, with all-to-all Odometry exchange, with the exchange on the scenario's own graph
+(a ring of 2 in-neighbours), and that with the rest of a run's messages and a recorder
+(`--mirror`: what is left between it and ours is the Python of the step). Steps/s is steps / the clock's wall time from tick 0 to the
 last acknowledgement in all of them (ours from the clock's log line; the recording's first-to-last
 message figure is kept beside it). Each point carries its own 3 s host-stall probe and date, so
 a point re-measured alone (--aircraft N) replaces only itself in the results file; a section
@@ -115,9 +116,10 @@ def ring_in_degree(n: int) -> int:
     return degrees.pop()
 
 
-def bare(n: int, steps: int, in_neighbours: int) -> float:
+def bare(n: int, steps: int, in_neighbours: int, mirror: bool = False) -> float:
     out = subprocess.run([sys.executable, str(BARE), "--aircraft", str(n), "--steps", str(steps), "--in-neighbours",
-                          str(in_neighbours), "--json"], check=True, capture_output=True, text=True, timeout=600).stdout
+                          str(in_neighbours), *(["--mirror"] if mirror else []), "--json"], check=True, capture_output=True, text=True,
+                         timeout=600).stdout
     return json.loads(out.strip().splitlines()[-1])["steps_per_s"]
 
 
@@ -129,11 +131,12 @@ def ours(n: int, out: Path, duration_s: float) -> dict:
 
 
 def lockstep_point(n: int, out: Path, duration_s: float, repeats: int) -> dict:
-    """Ours and the three bare ceilings, R times in alternating order, back to back."""
+    """Ours and the four bare ceilings, R times in alternating order, back to back."""
     steps = load(DEFAULT, n, duration_s).final_step
     ring = ring_in_degree(n)
     measures = {"ours": lambda: ours(n, out, duration_s), "bare_ticks": lambda: bare(n, steps, 0),
-                "bare_exchange_all": lambda: bare(n, steps, n - 1), "bare_exchange_ring": lambda: bare(n, steps, ring)}
+                "bare_exchange_all": lambda: bare(n, steps, n - 1), "bare_exchange_ring": lambda: bare(n, steps, ring),
+                "bare_mirror": lambda: bare(n, steps, ring, mirror=True)}
     host = host_stalls(3.0)
     samples: dict[str, list] = {key: [] for key in measures}
     for r in range(repeats):
@@ -213,7 +216,7 @@ def main() -> int:
     previous = json.loads(Path(args.out).read_text()) if Path(args.out).exists() else {}
     results = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": {"cores": os.cpu_count(), "python": platform.python_version(),
                                                                         "platform": platform.platform()},
-               "lockstep": [p for p in previous.get("lockstep", []) if "ceiling_steps_per_s" in p],
+               "lockstep": [p for p in previous.get("lockstep", []) if "bare_mirror" in p.get("ceiling_steps_per_s", {})],
                "realtime": [] if "realtime" in sections else previous.get("realtime", []),
                "realtime_host": previous.get("realtime_host", previous.get("host")) if "realtime" not in sections else None,
                "lockstep_profile": previous.get("lockstep_profile")}
@@ -240,13 +243,14 @@ AIMS = {"fraction_of_all_to_all_ceiling": 0.5, "steps_per_s": {4: 300.0, 16: 60.
 
 def lockstep_section(results: dict, ns: list[int], tmp: Path, lockstep_s: float, repeats: int) -> None:
     points = {p["aircraft"]: p for p in results["lockstep"]}
-    print(f"lockstep (steps/s, median of {repeats})      ours | bare: ticks  all-to-all  ring | ours/ceiling: all-to-all  ring  ticks", flush=True)
+    print(f"lockstep (steps/s, median of {repeats})      ours | bare: ticks  all-to-all  ring  mirror | "
+          "ours/ceiling: all-to-all  ring  mirror  ticks", flush=True)
     for n in ns:
         p = points[n] = lockstep_point(n, tmp / "runs", lockstep_s, repeats)
         c, f = p["ceiling_steps_per_s"], p["fraction_of_ceiling"]
         print(f"  N={n:>2} (host {p['host']['stalls_per_s']:.1f} stalls/s)  {p['steps_per_s']:7.1f} | {c['bare_ticks']:7.1f} "
-              f"{c['bare_exchange_all']:9.1f} {c['bare_exchange_ring']:7.1f} | {100 * f['bare_exchange_all']:8.0f} % "
-              f"{100 * f['bare_exchange_ring']:6.0f} % {100 * f['bare_ticks']:5.0f} %", flush=True)
+              f"{c['bare_exchange_all']:9.1f} {c['bare_exchange_ring']:7.1f} {c['bare_mirror']:7.1f} | {100 * f['bare_exchange_all']:8.0f} % "
+              f"{100 * f['bare_exchange_ring']:6.0f} % {100 * f['bare_mirror']:6.0f} % {100 * f['bare_ticks']:5.0f} %", flush=True)
     results["lockstep"] = [points[n] for n in sorted(points)]
     results["lockstep_aims"] = AIMS | {"met": {str(n): {"fraction": points[n]["fraction_of_ceiling"]["bare_exchange_all"] >= 0.5,
                                                         "steps_per_s": points[n]["steps_per_s"] >= AIMS["steps_per_s"][n]}
