@@ -69,7 +69,9 @@ def run(scenario: Path, n: int, mode: str, duration_s: float, out: Path, python:
                              "--duration", str(duration_s), "--out", str(out), "--name", name],
                             env=env, capture_output=True, text=True, timeout=1800)
     if result.returncode != 0:
-        raise RuntimeError(f"{mode} N={n} failed:\n{result.stderr}\n{result.stdout}")
+        logs = "".join(f"--- {log.name} (last lines)\n" + "\n".join(log.read_text().splitlines()[-5:]) + "\n"
+                       for log in sorted((out / name / "logs").glob("*.log"))[:4])
+        raise RuntimeError(f"{mode} N={n} failed:\n{result.stderr}\n{logs}")
     stats = json.loads(subprocess.run([str(BIN / "uavswarm"), "stats", str(out / name), "--json"], check=True,
                                       capture_output=True, text=True).stdout)
     metadata_cpu = recorder_cpu(out / name)
@@ -124,7 +126,17 @@ def bare(n: int, steps: int, in_neighbours: int, mirror: bool = False) -> float:
 
 
 def ours(n: int, out: Path, duration_s: float) -> dict:
-    r = run(DEFAULT, n, "lockstep", duration_s, out)
+    """One lockstep run; a failed one is reported and run once more (a run that fails to start
+    on a loaded host says nothing about its speed; the error is kept in `retried_after`)."""
+    try:
+        r = run(DEFAULT, n, "lockstep", duration_s, out)
+    except RuntimeError as err:
+        print(f"  lockstep N={n} failed, once more: {str(err).splitlines()[1]}", flush=True)
+        return {**result_of(run(DEFAULT, n, "lockstep", duration_s, out)), "retried_after": str(err)[-2000:]}
+    return result_of(r)
+
+
+def result_of(r: dict) -> dict:
     s = r["stats"]
     return {"steps_per_s": clock_steps_per_s(r["run_dir"]), "recorded_steps_per_s": s["steps"] / s["wall_time_s"],
             "steps": s["steps"], "broadcasts": s["broadcasts_total"]}
@@ -150,6 +162,7 @@ def lockstep_point(n: int, out: Path, duration_s: float, repeats: int) -> dict:
             "recorded_steps_per_s": statistics.median(o["recorded_steps_per_s"] for o in runs),
             "real_time_factor": ours_sps * duration_s / steps, "broadcasts": runs[0]["broadcasts"],
             "samples": {"ours": [o["steps_per_s"] for o in runs], **samples},
+            "failed_runs_retried": [o["retried_after"] for o in runs if "retried_after" in o],
             "ceiling_steps_per_s": ceilings,
             "fraction_of_ceiling": {key: ours_sps / value for key, value in ceilings.items()}}
 
