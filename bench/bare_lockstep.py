@@ -245,25 +245,34 @@ class BareClock:
 
 
 def run_role(args) -> int:
-    from uav_sim_node.nodes.runtime import EXIT_FAILED, EXIT_INTERRUPTED, Interrupted, node_session
+    """One process of the measurement; its exit status is also what a hung rclpy teardown exits
+    with (`runtime.teardown_watchdog`)."""
+    from uav_sim_node.nodes.runtime import node_session
 
     name = {"clock": "lockstep_clock", "aircraft": "aircraft", "recorder": "recorder"}[args.role]
     namespace = f"/uav{args.index}" if args.role == "aircraft" else ""
     with node_session(name, [], namespace) as session:
-        try:
-            if args.role == "clock":
-                wall = BareClock(session, args.aircraft, args.steps, args.in_neighbours > 0, args.mirror).run()
-                print(json.dumps({"steps": args.steps, "wall_time_s": wall}), flush=True)
-            elif args.role == "recorder":
-                BareRecorder(session, args.aircraft, args.steps, args.in_neighbours).run()
-            else:
-                BareAircraft(session, args.index, args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror).run()
-        except Interrupted:
-            return EXIT_INTERRUPTED
-        except TimeoutError as err:
-            print(err, file=sys.stderr)
-            return EXIT_FAILED
-    return 0
+        session.exit_status = play_role(session, args)
+    return session.exit_status
+
+
+def play_role(session, args) -> int:
+    from uav_sim_node.nodes.runtime import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, Interrupted
+
+    try:
+        if args.role == "clock":
+            wall = BareClock(session, args.aircraft, args.steps, args.in_neighbours > 0, args.mirror).run()
+            print(json.dumps({"steps": args.steps, "wall_time_s": wall}), flush=True)
+        elif args.role == "recorder":
+            BareRecorder(session, args.aircraft, args.steps, args.in_neighbours).run()
+        else:
+            BareAircraft(session, args.index, args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror).run()
+    except Interrupted:
+        return EXIT_INTERRUPTED
+    except TimeoutError as err:
+        print(err, file=sys.stderr)
+        return EXIT_FAILED
+    return EXIT_OK
 
 
 # -- one measurement --------------------------------------------------------------------------
