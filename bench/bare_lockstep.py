@@ -27,7 +27,7 @@ diagnostics (one message per aircraft per 50 steps) are left out.
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID claimed with
 `python -m uav_sim_node.domain claim --owner PID` (released at the end); every process started is
 stopped by its PID (SIGINT, then SIGKILL), and their Fast DDS shared-memory files removed, even
-when the measurement fails. `--role clock|aircraft` runs one process of the measurement.
+when the measurement fails. `--role clock|aircraft|recorder` runs one process of the measurement.
 """
 from __future__ import annotations
 
