@@ -232,6 +232,7 @@ def main() -> int:
                "lockstep": [p for p in previous.get("lockstep", []) if "bare_mirror" in p.get("ceiling_steps_per_s", {})],
                "realtime": [] if "realtime" in sections else previous.get("realtime", []),
                "realtime_host": previous.get("realtime_host", previous.get("host")) if "realtime" not in sections else None,
+               "realtime_date": previous.get("realtime_date", previous.get("date")) if "realtime" not in sections else time.strftime("%Y-%m-%d %H:%M:%S"),
                "lockstep_profile": previous.get("lockstep_profile")}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
