@@ -1,7 +1,8 @@
 """The bare rclpy lockstep ceiling (issue 13, item 7): what N processes and a clock doing nothing
 but the lockstep round trip reach on this machine, to read `bench/lockstep.py`'s figures against.
 
-    .venv/bin/python bench/bare_lockstep.py --aircraft N [--steps K] [--in-neighbours M] [--raw] [--mirror] [--json]
+    .venv/bin/python bench/bare_lockstep.py --aircraft N [--steps K] [--in-neighbours M] [--raw]
+                                            [--mirror [--recorder-window W]] [--json]
 
 What is the same as in a uavswarm lockstep run (`nodes/clock.py`, `nodes/aircraft.py`): one
 process per aircraft and one clock process, each one node on an EventsExecutor driven by
@@ -20,9 +21,11 @@ recorder and its acks. --mirror puts the messages back, so that what remains bet
 uavswarm run is the Python of the step: every aircraft also publishes an Odometry on `state` and a
 Vector3Stamped on `cmd` per step and hears `/clock` (rosgraph_msgs/Clock), which the clock
 publishes with every tick; and a recorder process (niced by 10, as the launcher runs ours) hears
-every state, command, broadcast and tick (raw subscriptions, as ours) and counts them. The clock
-does not wait for it (ours lets the recorder lag by 10 steps, so it rarely waits), and the
-diagnostics (one message per aircraft per 50 steps) are left out.
+every state, command, broadcast and tick (raw subscriptions, as ours) and counts them; the
+diagnostics (one message per aircraft per 50 steps) are left out. The clock does not wait for
+the recorder, unless --recorder-window W: then the recorder acknowledges step k once it has heard
+(k+1) steps' worth of messages, and tick k+1 also needs its acknowledgement of step k − W (ours:
+W = 10, `nodes/clock.py`).
 
 Every process gets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a ROS_DOMAIN_ID claimed with
 `python -m uav_sim_node.domain claim --owner PID` (released at the end); every process started is
@@ -156,15 +159,17 @@ class BareRecorder:
     """--mirror: hears every state, command, broadcast and tick (raw), counts them, and ends once
     the end tick and all (K+1 of each per aircraft) are in."""
 
-    def __init__(self, session, n: int, steps: int, m: int):
+    def __init__(self, session, n: int, steps: int, m: int, window: int | None):
         from geometry_msgs.msg import Vector3Stamped
         from nav_msgs.msg import Odometry
         from std_msgs.msg import UInt64MultiArray
         from uav_sim_node.nodes.runtime import SWARM_QOS
 
         node, self.session = session.node, session
-        self.expected = n * (steps + 1) * (2 + (m > 0))
-        self.heard, self.ended = 0, False
+        self.per_step = n * (2 + (m > 0))
+        self.expected = self.per_step * (steps + 1)
+        self.heard, self.held, self.ended = 0, -1, False
+        self.acknowledges = window is not None
         self.steps = steps
         self.ack = node.create_publisher(UInt64MultiArray, "/recorder/ack", SWARM_QOS)
         topics = [(t, f"/{a}/{leaf}") for a in aircraft_ids(n) for leaf, t in
@@ -172,19 +177,29 @@ class BareRecorder:
         self.subscriptions = [node.create_subscription(t, name, self.on_message, SWARM_QOS, raw=True) for t, name in topics]
         self.subscriptions.append(node.create_subscription(UInt64MultiArray, "/lockstep/tick", self.on_tick, SWARM_QOS))
         self.ack_message = UInt64MultiArray(data=[READY_STEP, 0])
+        self.started = False
 
     def on_message(self, _data) -> None:
         self.heard += 1
+        if self.acknowledges and self.heard // self.per_step - 1 > self.held:
+            self.held = self.heard // self.per_step - 1
+            self.ack_message.data = [self.held, 0]
+            self.ack.publish(self.ack_message)
 
     def on_tick(self, msg) -> None:
+        self.started = True
         self.ended = int(msg.data[0]) > self.steps
+
+    def announce_ready(self) -> None:
+        if not self.started:
+            self.ack.publish(self.ack_message)
 
     def run(self) -> None:
         from uav_sim_node.nodes.runtime import matched
 
         if not self.session.spin_until(lambda: matched({self.ack: 1}, {s: 1 for s in self.subscriptions}), DISCOVERY_TIMEOUT_S):
             raise TimeoutError(f"recorder: publishers not discovered within {DISCOVERY_TIMEOUT_S} s")
-        announcer = self.session.node.create_timer(0.2, lambda: self.ack.publish(self.ack_message))
+        announcer = self.session.node.create_timer(0.2, self.announce_ready)
         self.session.spin_until(lambda: self.ended and self.heard >= self.expected)
         announcer.cancel()
 
@@ -192,7 +207,7 @@ class BareRecorder:
 class BareClock:
     """Ticks k+1 once every aircraft acknowledged k; tick K+1 ends the run."""
 
-    def __init__(self, session, n: int, steps: int, exchange: bool, mirror: bool):
+    def __init__(self, session, n: int, steps: int, exchange: bool, mirror: bool, window: int | None):
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import UInt64MultiArray
         from uav_sim_node.nodes.runtime import SWARM_QOS
@@ -204,6 +219,7 @@ class BareClock:
         self.tick_publisher = node.create_publisher(UInt64MultiArray, "/lockstep/tick", SWARM_QOS)
         self.clock_publisher = node.create_publisher(Clock, "/clock", SWARM_QOS) if mirror else None
         self.clock_message = Clock()
+        self.window, self.recorded = window, -1
         self.subscriptions = [node.create_subscription(UInt64MultiArray, f"/{a}/ack", lambda m, a=a: self.on_ack(a, m), SWARM_QOS)
                               for a in self.participants]
         self.ready: set[str] = set()
@@ -214,10 +230,13 @@ class BareClock:
         step = int(msg.data[0])
         if step == READY_STEP:
             self.ready.add(aircraft)
-        elif step == self.current and aircraft != "recorder":
+            return
+        if aircraft == "recorder":
+            self.recorded = step
+        elif step == self.current:
             self.acked.add(aircraft)
-            if len(self.acked) == len(self.ids):
-                self.tick(self.current + 1)
+        if len(self.acked) == len(self.ids) and (self.window is None or self.recorded >= self.current - self.window):
+            self.tick(self.current + 1)
 
     def tick(self, k: int) -> None:
         self.current, self.acked = k, set()
@@ -261,10 +280,10 @@ def play_role(session, args) -> int:
 
     try:
         if args.role == "clock":
-            wall = BareClock(session, args.aircraft, args.steps, args.in_neighbours > 0, args.mirror).run()
+            wall = BareClock(session, args.aircraft, args.steps, args.in_neighbours > 0, args.mirror, args.recorder_window).run()
             print(json.dumps({"steps": args.steps, "wall_time_s": wall}), flush=True)
         elif args.role == "recorder":
-            BareRecorder(session, args.aircraft, args.steps, args.in_neighbours).run()
+            BareRecorder(session, args.aircraft, args.steps, args.in_neighbours, args.recorder_window).run()
         else:
             BareAircraft(session, args.index, args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror).run()
     except Interrupted:
@@ -276,7 +295,8 @@ def play_role(session, args) -> int:
 
 
 # -- one measurement --------------------------------------------------------------------------
-def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False, mirror: bool = False, timeout_s: float = 240.0) -> dict:
+def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False, mirror: bool = False,
+            recorder_window: int | None = None, timeout_s: float = 240.0) -> dict:
     """One bare lockstep run of `n` aircraft and `steps` steps in a domain of its own, each
     aircraft hearing `in_neighbours` others' broadcasts (0: ticks and acks only), with `mirror`
     a uavswarm run's other messages and recorder too: steps/s."""
@@ -285,7 +305,8 @@ def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False,
                             capture_output=True, text=True).stdout.strip()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=domain)
     common = [python, __file__, "--aircraft", str(n), "--steps", str(steps), "--in-neighbours", str(in_neighbours),
-              *(["--raw"] if raw else []), *(["--mirror"] if mirror else [])]
+              *(["--raw"] if raw else []), *(["--mirror"] if mirror else []),
+              *(["--recorder-window", str(recorder_window)] if recorder_window is not None else [])]
     started_at = time.time()
     processes: list[subprocess.Popen] = []
     with tempfile.TemporaryFile("w+") as errors:
@@ -306,7 +327,7 @@ def measure(n: int, steps: int = 500, in_neighbours: int = 0, raw: bool = False,
             stop(processes)
             subprocess.run([python, "-m", "uav_sim_node.shm", "--since", str(started_at)], check=False)
             subprocess.run([python, "-m", "uav_sim_node.domain", "release", domain], check=False)
-    return {"aircraft": n, "in_neighbours": in_neighbours, "raw": raw, "mirror": mirror, "steps": steps, "wall_time_s": result["wall_time_s"],
+    return {"aircraft": n, "in_neighbours": in_neighbours, "raw": raw, "mirror": mirror, "recorder_window": recorder_window, "steps": steps, "wall_time_s": result["wall_time_s"],
             "steps_per_s": steps / result["wall_time_s"]}
 
 
@@ -333,6 +354,7 @@ def main(argv=None) -> int:
     parser.add_argument("--raw", action="store_true", help="exchange serialised bytes (no rclpy (de)serialisation)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--mirror", action="store_true", help="also the state/cmd/clock messages and a recorder, as a uavswarm run")
+    parser.add_argument("--recorder-window", type=int, help="with --mirror: the clock waits for the recorder's ack of step k - W")
     parser.add_argument("--role", choices=("clock", "aircraft", "recorder"), help=argparse.SUPPRESS)
     parser.add_argument("--index", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -340,11 +362,13 @@ def main(argv=None) -> int:
         parser.error(f"--aircraft = {args.aircraft}, --steps = {args.steps}: expected both ≥ 1")
     if not 0 <= args.in_neighbours < args.aircraft:
         parser.error(f"--in-neighbours = {args.in_neighbours}: expected 0 .. {args.aircraft - 1} (N − 1)")
+    if args.recorder_window is not None and (not args.mirror or args.recorder_window < 0):
+        parser.error(f"--recorder-window = {args.recorder_window}: expected an integer ≥ 0, with --mirror")
     if args.role:
         return run_role(args)
-    result = measure(args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror)
+    result = measure(args.aircraft, args.steps, args.in_neighbours, args.raw, args.mirror, args.recorder_window)
     print(json.dumps(result) if args.json else f"bare lockstep N={args.aircraft} in-neighbours={args.in_neighbours} raw={args.raw} "
-          f"mirror={args.mirror}: "
+          f"mirror={args.mirror} recorder-window={args.recorder_window}: "
           f"{result['steps_per_s']:.1f} steps/s")
     return 0
 
