@@ -139,7 +139,7 @@ def ours(n: int, out: Path, duration_s: float) -> dict:
 def result_of(r: dict) -> dict:
     s = r["stats"]
     return {"steps_per_s": clock_steps_per_s(r["run_dir"]), "recorded_steps_per_s": s["steps"] / s["wall_time_s"],
-            "steps": s["steps"], "broadcasts": s["broadcasts_total"]}
+            "steps": s["steps"], "broadcasts": s["broadcasts_total"], "recorder_cpu_s": r["recorder_cpu_s"]}
 
 
 def lockstep_point(n: int, out: Path, duration_s: float, repeats: int) -> dict:
@@ -162,6 +162,7 @@ def lockstep_point(n: int, out: Path, duration_s: float, repeats: int) -> dict:
             "recorded_steps_per_s": statistics.median(o["recorded_steps_per_s"] for o in runs),
             "real_time_factor": ours_sps * duration_s / steps, "broadcasts": runs[0]["broadcasts"],
             "samples": {"ours": [o["steps_per_s"] for o in runs], **samples},
+            "recorder_cpu_s": [o["recorder_cpu_s"] for o in runs],
             "failed_runs_retried": [o["retried_after"] for o in runs if "retried_after" in o],
             "ceiling_steps_per_s": ceilings,
             "fraction_of_ceiling": {key: ours_sps / value for key, value in ceilings.items()}}
