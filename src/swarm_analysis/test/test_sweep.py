@@ -1,7 +1,8 @@
 """`uavswarm sweep`: the same three short cases on a local process pool and on a dask cluster the
 test starts (loopback, worker processes) give the same table; the failing case's saved scenario
-file replays to the same numbers; seeds vary the gust field and nothing else is random; bad keys
-and values stop the sweep before any case runs; an interrupted sweep leaves no table.
+file replays to the same numbers; seeds vary the gust field and nothing else is random; the
+roster size is an axis; bad keys and values stop the sweep before any case runs; an interrupted
+sweep leaves no table.
 
 The three cases fly the default scenario (four aircraft on a 500 m orbit, no collision avoidance)
 for 1 s at safety distances r = 10, 300 and 2000 m. Without an avoidance section r only measures,
