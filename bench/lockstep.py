@@ -178,6 +178,21 @@ PROFILED = {"try_step (release, step, publishing, ack)": ("aircraft.py", "try_st
 """What the profile of one aircraft is split into: (file, function, cumulative or own CPU)."""
 
 
+def realtime_point(n: int, rate_hz: float, out: Path, duration_s: float, workdir: Path) -> dict:
+    r = run(scenario_at_rate(rate_hz, workdir), n, "realtime", duration_s, out)
+    s = r["stats"]
+    per = s["aircraft"].values()
+    cpu = sum(a["cpu_s"] or 0.0 for a in per) + (r["recorder_cpu_s"] or 0.0)
+    cores = os.cpu_count() or 1
+    return {"aircraft": n, "rate_hz": rate_hz, "duration_s": duration_s, "wall_time_s": s["wall_time_s"],
+            "real_time_factor": s["real_time_factor"], "cpu_load_share_of_machine": cpu / s["wall_time_s"] / cores,
+            "delivery_ratio": s["delivery_ratio"], "broadcasts_lost_to_recorder": sum(a["broadcasts_lost"] or 0 for a in per),
+            "deadline_misses_total": sum(a["deadline_misses"] or 0 for a in per),
+            "lateness_p50_ms_median": 1e3 * sorted(a["lateness_p50_s"] for a in per)[len(s["aircraft"]) // 2],
+            "lateness_p99_ms_worst": 1e3 * max(a["lateness_p99_s"] for a in per),
+            "lateness_max_ms_worst": 1e3 * max(a["max_lateness_s"] for a in per)}
+
+
 def profile_aircraft(n: int, out: Path, duration_s: float, workdir: Path, top: int = 25) -> dict:
     """One lockstep run with uav1's process under cProfile on its main thread's CPU time
     (`time.thread_time`: waiting is not counted, nor Fast DDS's own threads, whose CPU is the
