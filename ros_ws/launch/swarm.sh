@@ -7,7 +7,8 @@
 #                          [--avoidance apf_cbf|apf|cone_cbf|apffcm|standard_apf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
 #                          [--foreign refuse|warn] [--probe S] [--settle S] [--faults KEY=VALUE,...]
-#                          [--foxglove [PORT]] [--foxglove-host HOST] [--ros-args ARGS... [--]]
+#                          [--foxglove [PORT]] [--foxglove-host HOST] [--discovery simple|server]
+#                          [--discovery-port PORT] [--discovery-host HOST] [--ros-args ARGS... [--]]
 #
 # --faults overrides keys of the scenario's faults: section (drop.model=independent,drop.probability=0.3,
 # delay.fixed_s=0.05,kill=[{aircraft: uav3, at_s: 20}], ...); kills and freezes are sent by a fault
@@ -31,6 +32,11 @@
 # not it exits 2 naming the cause (the PyPI wheels' Fast DDS has no security plugins).
 # --foxglove serves the run live over the Foxglove WebSocket protocol on ws://127.0.0.1:PORT
 # (default 8765; loopback only unless --foxglove-host names another address: no authentication).
+# --discovery server (default simple, or $UAVSWARM_DISCOVERY) starts a Fast DDS Discovery Server for
+# the run on 127.0.0.1 (--discovery-host) and a free UDP port (--discovery-port), waits until it
+# listens, and points every process at it (ROS_DISCOVERY_SERVER); the recorder, the clock, the live
+# view, the fault injector and the preflight probe are super-clients (ROS_SUPER_CLIENT), which see
+# every topic. The server is stopped with the run. Use it from about 32 aircraft (README, Large swarms).
 set -u
 set -m  # own process groups: children keep SIGINT (non-interactive bash ignores it in background jobs)
 
@@ -42,7 +48,8 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
 namespace="" ros_args=() foreign=refuse probe_s=${UAVSWARM_PROBE_S:-3} settle_s=10
 foxglove_port="" foxglove_host=127.0.0.1
-usage() { sed -n '2,33p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+discovery=${UAVSWARM_DISCOVERY:-simple} discovery_port="" discovery_host=127.0.0.1
+usage() { sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -64,6 +71,9 @@ while [ $# -gt 0 ]; do
     --foxglove) foxglove_port=8765; shift
                 case "${1:-}" in [0-9]*) foxglove_port=$1; shift ;; esac ;;
     --foxglove-host) foxglove_host=${2:-}; shift 2 ;;
+    --discovery) discovery=${2:-}; shift 2 ;;
+    --discovery-port) discovery_port=${2:-}; shift 2 ;;
+    --discovery-host) discovery_host=${2:-}; shift 2 ;;
     --ros-args) ros_args+=("$1"); shift
                 while [ $# -gt 0 ] && [ "$1" != -- ]; do ros_args+=("$1"); shift; done
                 [ $# -gt 0 ] && shift ;;
@@ -76,6 +86,10 @@ case "$foxglove_port" in ''|[0-9]|[0-9][0-9]|[0-9][0-9][0-9]|[0-9][0-9][0-9][0-9
   *) echo "swarm.sh: --foxglove '$foxglove_port': expected a TCP port number" >&2; exit 2 ;; esac
 case "$mode" in lockstep|realtime) ;; *) echo "swarm.sh: --mode '$mode': expected lockstep or realtime" >&2; exit 2 ;; esac
 case "$foreign" in refuse|warn) ;; *) echo "swarm.sh: --foreign '$foreign': expected refuse or warn" >&2; exit 2 ;; esac
+case "$discovery" in simple|server) ;; *) echo "swarm.sh: --discovery '$discovery': expected simple or server" >&2; exit 2 ;; esac
+case "$discovery_port" in ''|[1-9]|[1-9][0-9]|[1-9][0-9][0-9]|[1-9][0-9][0-9][0-9]|[1-5][0-9][0-9][0-9][0-9]|6[0-5][0-9][0-9][0-9]) ;;
+  *) echo "swarm.sh: --discovery-port '$discovery_port': expected a UDP port number" >&2; exit 2 ;; esac
+[ -n "$discovery_port" ] && [ "$discovery" != server ] && { echo "swarm.sh: --discovery-port needs --discovery server" >&2; exit 2; }
 case "$probe_s" in ''|*[!0-9.]*|*.*.*) echo "swarm.sh: --probe '$probe_s': expected a duration in seconds" >&2; exit 2 ;; esac
 case "$namespace" in ''|/*) namespace=${namespace%/} ;; *) echo "swarm.sh: --namespace '$namespace': expected an absolute ROS namespace (/name)" >&2; exit 2 ;; esac
 for option in "grace:$grace" "timeout:${timeout:-0}" "settle:$settle_s"; do
@@ -127,13 +141,41 @@ fi
 enclave_of() { [ $secured -eq 1 ] && printf '%s\n' --ros-args --enclave "$namespace/$1"; }
 refuse_start() {  # message: nothing was started; leave no run directory behind
   echo "swarm.sh: $1" >&2
+  stop_discovery_server
+  rm -f "$run_dir/logs/discovery_server.log"
   rmdir "$run_dir/logs" "$run_dir" 2>/dev/null
   [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
   exit 2
 }
+# The run's discovery server (--discovery server), before anything joins the domain: stopped by PID
+# with the run, and by the EXIT trap whenever the launcher ends before that.
+discovery_pid="" super_client=()
+stop_discovery_server() {
+  [ -n "$discovery_pid" ] || return 0
+  local waited
+  kill -INT "$discovery_pid" 2>/dev/null
+  for ((waited = 0; waited < grace * 10; waited++)); do kill -0 "$discovery_pid" 2>/dev/null || break; sleep 0.1; done
+  kill -KILL "$discovery_pid" 2>/dev/null
+  wait "$discovery_pid" 2>/dev/null
+  discovery_pid=""
+}
+if [ "$discovery" = server ]; then
+  discovery_paths=$("$PY" -m uav_sim_node.discovery paths 2>&1) || refuse_start "--discovery server: $discovery_paths"
+  chosen_port=$("$PY" -m uav_sim_node.discovery port --host "$discovery_host" ${discovery_port:+--port "$discovery_port"} 2>&1) ||
+    refuse_start "--discovery-host '$discovery_host'${discovery_port:+ --discovery-port '$discovery_port'}: $chosen_port"
+  trap stop_discovery_server EXIT
+  LD_LIBRARY_PATH=$(sed -n 's/^library_path=//p' <<<"$discovery_paths")${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH} \
+    "$(sed -n 's/^binary=//p' <<<"$discovery_paths")" -i 0 -l "$discovery_host" -p "$chosen_port" >"$run_dir/logs/discovery_server.log" 2>&1 &
+  discovery_pid=$!
+  if ! "$PY" -m uav_sim_node.discovery wait --pid "$discovery_pid" --host "$discovery_host" --port "$chosen_port" --timeout 10; then
+    refuse_start "the discovery server did not listen on UDP $discovery_host:$chosen_port within 10 s: $(tail -n 3 "$run_dir/logs/discovery_server.log" | paste -sd ' ')"
+  fi
+  export ROS_DISCOVERY_SERVER="$discovery_host:$chosen_port"
+  super_client=(env ROS_SUPER_CLIENT=TRUE)  # Fast DDS: a client that is sent every endpoint, matched or not
+fi
 preflight_err=$(mktemp) preflight=0
 if [ $secured -eq 1 ] || [ "$(awk -v s="$probe_s" 'BEGIN { print (s > 0) }')" = 1 ]; then
-  foreign_nodes=$("$PY" -m uav_sim_node.nodes.preflight --probe-s "$probe_s" "${enclaves[@]}" 2>"$preflight_err"); preflight=$?
+  foreign_nodes=$("${super_client[@]}" "$PY" -m uav_sim_node.nodes.preflight --probe-s "$probe_s" "${enclaves[@]}" 2>"$preflight_err"); preflight=$?
 fi
 preflight_cause=$(sed -n 's/^security: //p' "$preflight_err"); rm -f "$preflight_err"
 case $preflight in
@@ -173,6 +215,14 @@ stop_all() {
   done
   for pid in "${viewer_pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
   for pid in "${pids[@]}" "${viewer_pids[@]}"; do wait "$pid" 2>/dev/null; done
+  if [ -n "$discovery_pid" ]; then  # its CPU time, for the scale benchmark; then it goes, last of all
+    if kill -0 "$discovery_pid" 2>/dev/null; then
+      echo "discovery server (pid $discovery_pid) cpu_s=$("$PY" -m uav_sim_node.discovery cpu "$discovery_pid")" >>"$run_dir/logs/launcher.log"
+    else
+      echo "swarm.sh: the discovery server (pid $discovery_pid) ended before the run did (see $run_dir/logs/discovery_server.log)" | tee -a "$run_dir/logs/launcher.log" >&2
+    fi
+    stop_discovery_server
+  fi
   "$PY" -m uav_sim_node.shm --since "$started_at" 2>/dev/null
   [ -n "$claimed_domain" ] && "$PY" -m uav_sim_node.domain release "$claimed_domain"
 }
@@ -198,9 +248,9 @@ trap on_signal INT TERM
 recorder_nice=0
 [ "$mode" = lockstep ] && recorder_nice=10
 if [ ${#progress[@]} -gt 0 ]; then
-  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" --run-token "$run_token" "${progress[@]}" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
+  "${super_client[@]}" nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" --run-token "$run_token" "${progress[@]}" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" 2> >(tee "$run_dir/logs/recorder.log" >&2) &
 else
-  nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" --run-token "$run_token" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" >"$run_dir/logs/recorder.log" 2>&1 &
+  "${super_client[@]}" nice -n $recorder_nice "$PY" -m uav_sim_node.nodes.recorder "${common[@]}" --mode "$mode" --out "$run_dir" --run-token "$run_token" "${swarm_ros[@]}" $(enclave_of recorder) "${ros_args[@]}" >"$run_dir/logs/recorder.log" 2>&1 &
 fi
 recorder_pid=$!
 pids+=("$recorder_pid") role_of[$recorder_pid]=recorder
@@ -210,12 +260,12 @@ if [ "$planner" = true ]; then
 fi
 # The live view is no part of the run: the wait below does not count it, stop_all ends it.
 if [ -n "$foxglove_port" ]; then
-  "$PY" -m uav_sim_node.nodes.foxglove_bridge "${common[@]}" --mode "$mode" --port "$foxglove_port" --host "$foxglove_host" "${swarm_ros[@]}" $(enclave_of foxglove_bridge) "${ros_args[@]}" >"$run_dir/logs/foxglove.log" 2>&1 &
+  "${super_client[@]}" "$PY" -m uav_sim_node.nodes.foxglove_bridge "${common[@]}" --mode "$mode" --port "$foxglove_port" --host "$foxglove_host" "${swarm_ros[@]}" $(enclave_of foxglove_bridge) "${ros_args[@]}" >"$run_dir/logs/foxglove.log" 2>&1 &
   viewer_pids+=($!)
   echo "live view: ws://$foxglove_host:$foxglove_port (open it in Foxglove: Open connection > Foxglove WebSocket)" >&2
 fi
 if [ "$mode" = lockstep ]; then
-  "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" $(enclave_of clock) "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
+  "${super_client[@]}" "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" $(enclave_of clock) "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
   pids+=($!) role_of[$!]=clock
 fi
 for id in "${ids[@]}"; do
@@ -228,10 +278,11 @@ for id in "${ids[@]}"; do
   case " ${killed_ids[*]} " in *" $id "*) killed_pids+=($!) ;; esac
 done
 echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
+[ -n "$discovery_pid" ] && echo "discovery server pid $discovery_pid on $ROS_DISCOVERY_SERVER" >>"$run_dir/logs/launcher.log"
 # The fault injector is not waited for: it ends when its last signal is sent, which is no end of the run.
 injector_pid=""
 if [ "$process_faults" = yes ]; then
-  "$PY" -m uav_sim_node.nodes.faults "${common[@]}" --mode "$mode" "${aircraft_pid_args[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/faults.log" 2>&1 &
+  "${super_client[@]}" "$PY" -m uav_sim_node.nodes.faults "${common[@]}" --mode "$mode" "${aircraft_pid_args[@]}" "${swarm_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/faults.log" 2>&1 &
   injector_pid=$!
 fi
 # An aircraft killed by fault injection ending is no end of the run either.
