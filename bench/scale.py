@@ -17,7 +17,7 @@ aircraft-steps; the discovery server's CPU time; and the host-stall probe and lo
 just before, so a figure is read against its machine. A run that fails to start is recorded with
 the number of aircraft that gave up discovering their peers. The launcher's foreign-node probe
 is off (UAVSWARM_PROBE_S=0): each run claims a domain of its own, and the probe's fixed 3 s
-would only pad the start-up time.
+would only pad the start-up time; the settle time is raised (UAVSWARM_SETTLE_S, see SETTLE_S).
 """
 from __future__ import annotations
 
@@ -40,6 +40,10 @@ START_DELAY_S = 0.5
 """The recorder's lead between every aircraft being ready and the start it announces
 (uav_sim_node.nodes.recorder.START_DELAY_S; not imported, which would load rclpy here)."""
 HOST_PROBE_S = 5.0
+SETTLE_S = 120
+"""How long the launcher lets the other aircraft finish once the first has: an overloaded run's
+aircraft fall behind their schedule by different amounts, and the default 10 s would stop the
+laggards (a failed run) instead of measuring how late they were."""
 POINT = re.compile(r"^(simple|server):(\d+)@(\d+(?:\.\d+)?)$")
 
 
@@ -75,7 +79,7 @@ def last_log_lines(run_dir: Path) -> dict[str, str]:
 
 
 def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: Path) -> dict:
-    os.environ.update(UAVSWARM_DISCOVERY=discovery, UAVSWARM_PROBE_S="0")  # the launcher's defaults for this run
+    os.environ.update(UAVSWARM_DISCOVERY=discovery, UAVSWARM_PROBE_S="0", UAVSWARM_SETTLE_S=str(SETTLE_S))  # the launcher's defaults
     out = workdir / f"runs_{discovery}"
     point = {"discovery": discovery, "aircraft": n, "rate_hz": rate_hz, "duration_s": duration_s,
              "measured_at": time.strftime("%Y-%m-%d %H:%M:%S"), "load_average_1min_before": os.getloadavg()[0],

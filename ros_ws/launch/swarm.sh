@@ -46,7 +46,7 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 [ -x "$PY" ] || PY=$(command -v python3)
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
-namespace="" ros_args=() foreign=refuse probe_s=${UAVSWARM_PROBE_S:-3} settle_s=10
+namespace="" ros_args=() foreign=refuse probe_s=${UAVSWARM_PROBE_S:-3} settle_s=${UAVSWARM_SETTLE_S:-10}
 foxglove_port="" foxglove_host=127.0.0.1
 discovery=${UAVSWARM_DISCOVERY:-simple} discovery_port="" discovery_host=127.0.0.1
 usage() { sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
@@ -193,7 +193,11 @@ started_at=$(date +%s)
 
 common=(--scenario "$scenario" "${overrides[@]}")
 # ROS arguments: the launcher's own (namespaces, sim time) first, the user's after them, so theirs win.
-swarm_ros=(--ros-args -r "__ns:=${namespace:-/}")
+# Every process waits for its peers (and an aircraft for the start) this long: 60 s, or 2 s per
+# aircraft from 31 on, since the N processes start on shared cores and each needs about 1.3 s of
+# CPU to import its modules here; the first one up waits for the last.
+discovery_timeout_s=$(( ${#ids[@]} > 30 ? 2 * ${#ids[@]} : 60 )).0
+swarm_ros=(--ros-args -r "__ns:=${namespace:-/}" -p "discovery_timeout_s:=$discovery_timeout_s")
 pids=() aircraft_pids=() aircraft_pid_args=() killed_pids=() viewer_pids=()
 declare -A role_of=()  # pid -> recorder, clock, planner or the aircraft id, for the failure report
 progress=()
@@ -269,7 +273,7 @@ if [ "$mode" = lockstep ]; then
   pids+=($!) role_of[$!]=clock
 fi
 for id in "${ids[@]}"; do
-  own_ros=(--ros-args -r "__ns:=$namespace/$id" -p "run_token:=$run_token")
+  own_ros=(--ros-args -r "__ns:=$namespace/$id" -p "run_token:=$run_token" -p "discovery_timeout_s:=$discovery_timeout_s")
   [ "$mode" = lockstep ] && own_ros+=(-p use_sim_time:=true)
   [ $secured -eq 1 ] && own_ros+=(--enclave "$namespace/$id")
   "$PY" -m uav_sim_node.nodes.aircraft "${common[@]}" --id "$id" --mode "$mode" "${own_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/$id.log" 2>&1 &
@@ -289,7 +293,8 @@ fi
 watched=()
 for pid in "${pids[@]}"; do case " ${killed_pids[*]} " in *" $pid "*) ;; *) watched+=("$pid") ;; esac; done
 
-# Wait for every process to end by itself. Once one has ended, the others get --settle s (10) to follow
+# Wait for every process to end by itself. Once one has ended, the others get --settle s (10, or
+# $UAVSWARM_SETTLE_S) to follow
 # (they do at once when the run is complete); a run with a dead recorder, clock or aircraft would
 # otherwise wait forever. Ctrl-C and the timeout end the wait too.
 timed_out=0 first_exit="" settle=$settle_s
