@@ -32,7 +32,7 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from lockstep import REPO, host_stalls, realtime_point, scenario_at_rate
+from lockstep import REPO, host_stalls, realtime_point
 
 DEFAULT_POINTS = ("simple:16@50", "server:16@50", "simple:32@50", "server:32@50", "simple:64@50", "server:64@50",
                   "simple:128@10", "server:128@10")

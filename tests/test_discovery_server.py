@@ -1,10 +1,11 @@
 """The launcher's `--discovery server` end to end: a 4-aircraft lockstep run whose processes find
 each other through a Fast DDS Discovery Server that the launcher starts and stops.
 
-One 4 s run (module fixture) backs the checks: it completes; its recording holds every aircraft's
-broadcasts, as many as each aircraft counted sending; it equals the in-process run to 1e-9 (the
-core invariant, which must not depend on how endpoints were discovered); and the server process
-the launcher logged is gone once the launcher returns. Bad `--discovery` input exits 2 before
+One 10 s run (module fixture; as long as tests/test_lockstep_e2e.py's in-process run, which it is
+compared with) backs the checks: it completes; its recording holds every aircraft's broadcasts,
+as many as each aircraft counted sending; it equals the in-process run to 1e-9 (the core
+invariant, which must not depend on how endpoints were discovered); and the server process the
+launcher logged is gone once the launcher returns. Bad `--discovery` input exits 2 before
 any process starts.
 """
 from __future__ import annotations
@@ -19,10 +20,10 @@ import numpy as np
 import pytest
 
 from conftest import BIN, DEFAULT_SCENARIO, by_topic, recorded_swarm_run, run_swarm
+from test_lockstep_e2e import DURATION_S, inprocess_run  # noqa: F401 - the 4-aircraft in-process run, a fixture
 from uav_sim_node.scenario import load
 
 pytestmark = pytest.mark.dds
-DURATION_S = 4.0
 AIRCRAFT = ("uav1", "uav2", "uav3", "uav4")
 
 
@@ -30,14 +31,6 @@ AIRCRAFT = ("uav1", "uav2", "uav3", "uav4")
 def server_run(tmp_path_factory):
     return recorded_swarm_run(tmp_path_factory.mktemp("server"), "--scenario", DEFAULT_SCENARIO, "--aircraft", "4",
                               "--mode", "lockstep", "--duration", str(DURATION_S), "--discovery", "server", timeout=120)
-
-
-@pytest.fixture(scope="module")
-def inprocess_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("inprocess")
-    subprocess.run([BIN / "uavswarm", "sim", "--scenario", DEFAULT_SCENARIO, "--aircraft", "4", "--duration", str(DURATION_S),
-                    "--out", out, "--name", "ip"], check=True, capture_output=True)
-    return out / "ip"
 
 
 def server_pid(run_dir: Path) -> int:
