@@ -30,6 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 from lockstep import REPO, host_stalls, realtime_point
@@ -68,14 +69,23 @@ def server_cpu_s(run_dir: Path) -> float | None:
     return float(found.group(1)) if found else None
 
 
-def gave_up(run_dir: Path) -> int:
-    """Aircraft whose log says they did not discover their peers in time."""
-    return sum("peers not discovered" in log.read_text() for log in (run_dir / "logs").glob("uav*.log"))
-
-
 def last_log_lines(run_dir: Path) -> dict[str, str]:
     """Each process log's last line, for a run that failed: how each process ended."""
     return {log.stem: (log.read_text().strip().splitlines() or [""])[-1][-300:] for log in sorted((run_dir / "logs").glob("*.log"))}
+
+
+def failure_facts(run_dir: Path, launched: float) -> dict:
+    """What a failed run still tells: whether every aircraft got the start (and when), how many
+    gave up discovering their peers or finished their steps, how each process's log ended."""
+    logs = {log.stem: log.read_text() for log in (run_dir / "logs").glob("uav*.log")}
+    facts = {"aircraft_gave_up_discovery": sum("peers not discovered" in text for text in logs.values()),
+             "aircraft_finished": sum("finished:" in text for text in logs.values()),
+             "process_logs_ended": last_log_lines(run_dir)}
+    try:
+        facts.update(started=True, startup_s=start_epoch_s(run_dir) - START_DELAY_S - launched)
+    except (StopIteration, RuntimeError, McapError):  # no recording, no start in it, or a recording cut short
+        pass
+    return facts
 
 
 def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: Path) -> dict:
@@ -89,14 +99,14 @@ def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: 
         point.update(realtime_point(n, rate_hz, out, duration_s, workdir))
     except RuntimeError as err:
         run_dir = out / f"realtime_{n}"
-        point.update(started=False, aircraft_gave_up_discovery=gave_up(run_dir) if run_dir.exists() else None,
-                     launcher_said=[line for line in str(err).splitlines() if line.startswith("swarm.sh:")],
-                     process_logs_ended=last_log_lines(run_dir) if run_dir.exists() else {})
+        point.update(started=False, failed=True, launcher_said=[line for line in str(err).splitlines() if line.startswith("swarm.sh:")])
+        if run_dir.exists():
+            point.update(failure_facts(run_dir, launched))
         return point
     run_dir = out / f"realtime_{n}"
     steps = round(duration_s * rate_hz) + 1
     server_cpu = server_cpu_s(run_dir)
-    point.update(started=True, startup_s=start_epoch_s(run_dir) - START_DELAY_S - launched,
+    point.update(started=True, failed=False, startup_s=start_epoch_s(run_dir) - START_DELAY_S - launched,
                  deadline_miss_share=point["deadline_misses_total"] / (n * steps),
                  discovery_server_cpu_s=server_cpu,
                  discovery_server_load_share_of_machine=None if server_cpu is None else server_cpu / point["wall_time_s"] / (os.cpu_count() or 1))
@@ -105,8 +115,10 @@ def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: 
 
 def describe(p: dict) -> str:
     head = f"{p['discovery']:>6}  N={p['aircraft']:>3} @ {p['rate_hz']:g} Hz:"
-    if not p["started"]:
-        return f"{head} did not start ({p['aircraft_gave_up_discovery']} aircraft: peers not discovered)"
+    if p["failed"]:
+        started = f"started after {p['startup_s']:.1f} s" if p.get("started") else "did not start"
+        return (f"{head} failed: {started}, {p.get('aircraft_gave_up_discovery')} aircraft gave up discovery, "
+                f"{p.get('aircraft_finished')} finished; {' / '.join(p['launcher_said'])}")
     return (f"{head} start-up {p['startup_s']:5.1f} s, load {100 * p['cpu_load_share_of_machine']:5.1f} %, "
             f"RTF {p['real_time_factor']:.3f}, misses {100 * p['deadline_miss_share']:.2f} %, "
             f"delivery {100 * p['delivery_ratio']:.2f} %, lateness p99 {p['lateness_p99_ms_worst']:.0f} ms "
