@@ -99,7 +99,9 @@ def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: 
         point.update(realtime_point(n, rate_hz, out, duration_s, workdir))
     except RuntimeError as err:
         run_dir = out / f"realtime_{n}"
-        point.update(started=False, failed=True, launcher_said=[line for line in str(err).splitlines() if line.startswith("swarm.sh:")])
+        said = [line for line in str(err).splitlines() if line.startswith("swarm.sh:")]
+        point.update(started=False, failed=True, launcher_said=[line for line in said if " exited with status " not in line][:4],
+                     processes_failed=sum(" exited with status " in line for line in said))
         if run_dir.exists():
             point.update(failure_facts(run_dir, launched))
         return point
