@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from uav_sim_node import codec
+from uav_sim_node import codec, codec_batch
 from uav_sim_node.frames import rotation_from_quaternion
 from uav_sim_node.recording import RecordingError, mcap_path_of, read_attachment, read_metadata
 from uav_sim_node.scenario import Scenario, parse, resolve
@@ -93,9 +93,9 @@ def read_recording(run) -> Recording:
         stamps_s, positions_m, velocities_mps = _states(messages, f"/{aircraft}/state")
         tracks[aircraft] = AircraftTrack(stamps_s.tolist(), _rows(positions_m), _rows(velocities_mps))
     for aircraft, messages in payloads["broadcast"].items():
-        broadcast_stamps[aircraft] = _joined(_batches(messages, codec.decode_odometry_batch, f"/{aircraft}/broadcast"), "stamps_s").tolist()
+        broadcast_stamps[aircraft] = _joined(_batches(messages, codec_batch.decode_odometry_batch, f"/{aircraft}/broadcast"), "stamps_s").tolist()
     for aircraft, messages in payloads["cmd"].items():
-        batches = _batches(messages, codec.decode_vector3_stamped_batch, f"/{aircraft}/cmd")
+        batches = _batches(messages, codec_batch.decode_vector3_stamped_batch, f"/{aircraft}/cmd")
         commands[aircraft] = CommandTrack(_joined(batches, "stamps_s").tolist(), _rows(_joined(batches, "vector")))
     diagnostics: dict[str, dict[str, str]] = {}
     for msg in _decoded_each(payloads["diagnostics"], codec.decode_diagnostic_array, "an aircraft's diagnostics"):
@@ -183,7 +183,7 @@ def _states(payloads: list[bytes], topic: str) -> tuple[np.ndarray, np.ndarray, 
     by its attitude as `uav_sim_node.wire.world_velocity` does, in one stacked matmul: numpy
     computes each row's 3×3 product as that function's matmul does, hence with the same rounding
     (summed by hand or with einsum, a third of the components differ in the last bits)."""
-    batches = _batches(payloads, codec.decode_odometry_batch, topic)
+    batches = _batches(payloads, codec_batch.decode_odometry_batch, topic)
     x, y, z, w = _joined(batches, "orientation_xyzw").T
     rotations = np.ascontiguousarray(np.moveaxis(rotation_from_quaternion(x, y, z, w), -1, 0))
     body_mps = _joined(batches, "linear_velocity_mps")

@@ -31,7 +31,7 @@ from std_msgs.msg import Header as RosHeader
 from std_msgs.msg import MultiArrayDimension as RosMultiArrayDimension
 from std_msgs.msg import UInt64MultiArray as RosUInt64MultiArray
 
-from uav_sim_node import codec
+from uav_sim_node import codec, codec_batch
 from uav_sim_node.codec import (CodecError, DiagnosticArray, DiagnosticStatus, Header, KeyValue, MultiArrayDimension,
                                 MultiArrayLayout, Odometry, Time, UInt64MultiArray, Vector3Stamped)
 
@@ -334,7 +334,7 @@ def test_batch_equals_the_messages_one_by_one(frame_id, child_frame_id, rows):
         data = np.frombuffer(serialize_message(ros_msg), np.uint8).copy()
         data[~meaningful_bytes(ros_msg)] = i + 1
         recorded.append(data.tobytes())
-    batch = codec.decode_odometry_batch(recorded)
+    batch = codec_batch.decode_odometry_batch(recorded)
     assert (batch.frame_id, batch.child_frame_id, len(batch)) == (frame_id, child_frame_id, len(sent))
     for i, m in enumerate(sent):
         row = Odometry(Header(Time(int(batch.sec[i]), int(batch.nanosec[i])), frame_id), child_frame_id,
@@ -350,13 +350,13 @@ def test_batch_needs_one_layout():
     one = Odometry(Header(Time(1, 0), "world"), "uav1/base_link", (0.0,) * 3, (0.0, 0.0, 0.0, 1.0), (0.0,) * 3, (0.0,) * 3)
     messages = [codec.encode_odometry(one)] * 3
     with pytest.raises(CodecError, match="message 2 has another encapsulation or other frame ids"):
-        codec.decode_odometry_batch(messages[:2] + [codec.encode_odometry(one._replace(child_frame_id="uav2/base_link"))])
+        codec_batch.decode_odometry_batch(messages[:2] + [codec.encode_odometry(one._replace(child_frame_id="uav2/base_link"))])
     with pytest.raises(CodecError, match="message 1 has another encapsulation or other frame ids"):  # same length, other layout
-        codec.decode_odometry_batch(messages[:1] + [codec.encode_odometry(one._replace(child_frame_id="uav10/base_link"))])
+        codec_batch.decode_odometry_batch(messages[:1] + [codec.encode_odometry(one._replace(child_frame_id="uav10/base_link"))])
     with pytest.raises(CodecError, match="message 1 has a length other"):
-        codec.decode_odometry_batch(messages[:1] + [codec.encode_odometry(one._replace(child_frame_id="uav1/base_link/imu"))])
+        codec_batch.decode_odometry_batch(messages[:1] + [codec.encode_odometry(one._replace(child_frame_id="uav1/base_link/imu"))])
     with pytest.raises(CodecError, match="no messages"):
-        codec.decode_odometry_batch([])
+        codec_batch.decode_odometry_batch([])
 
 
 # --- malformed bytes and values ---------------------------------------------------------------------------
@@ -445,7 +445,7 @@ def test_vector3_stamped_batch_equals_rclpy_message_by_message(frame_id, rows):
         data = np.frombuffer(serialize_message(msg), np.uint8).copy()
         data[~meaningful_bytes(msg)] = i + 1
         recorded.append(data.tobytes())
-    batch = codec.decode_vector3_stamped_batch(recorded)
+    batch = codec_batch.decode_vector3_stamped_batch(recorded)
     assert (batch.frame_id, len(batch)) == (frame_id, len(sent))
     for i, data in enumerate(recorded):
         msg = deserialize_message(data, RosVector3Stamped)
@@ -458,8 +458,8 @@ def test_vector3_stamped_batch_needs_one_layout():
     one = Vector3Stamped(Header(Time(1, 0), "world"), (1.0, 2.0, 3.0))
     messages = [codec.encode_vector3_stamped(one)] * 3
     with pytest.raises(CodecError, match="Vector3Stamped batch: message 2 has another encapsulation or another frame id"):
-        codec.decode_vector3_stamped_batch(messages[:2] + [codec.encode_vector3_stamped(one._replace(header=Header(Time(1, 0), "wOrld")))])
+        codec_batch.decode_vector3_stamped_batch(messages[:2] + [codec.encode_vector3_stamped(one._replace(header=Header(Time(1, 0), "wOrld")))])
     with pytest.raises(CodecError, match="message 1 has a length other"):
-        codec.decode_vector3_stamped_batch(messages[:1] + [codec.encode_vector3_stamped(one._replace(header=Header(Time(1, 0), "world/abcdefgh")))])
+        codec_batch.decode_vector3_stamped_batch(messages[:1] + [codec.encode_vector3_stamped(one._replace(header=Header(Time(1, 0), "world/abcdefgh")))])
     with pytest.raises(CodecError, match="no messages"):
-        codec.decode_vector3_stamped_batch([])
+        codec_batch.decode_vector3_stamped_batch([])
