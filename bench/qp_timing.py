@@ -1,5 +1,5 @@
 """What bench/safety_qp.py and bench/safety_qp_cone.py time with: a call's wall time, medians and
-p99 in µs, and the Robotarium's way of calling cvxopt (the centralised baseline)."""
+p99 in µs, recorded QP problems replayed warm and cold, and the Robotarium's way of calling cvxopt."""
 from __future__ import annotations
 
 import time
@@ -35,3 +35,19 @@ def cvxopt_solve(matrices: tuple, options: dict) -> str:
     solvers.options.clear()
     solvers.options.update(options)
     return solvers.qp(*matrices)["status"]
+
+
+def warm_and_cold(make_qp, problems: list[tuple], repeats: int) -> dict:
+    """Every recorded problem solved `repeats` times by `make_qp(True)` (warm-started) and by
+    `make_qp(False)` (cold): {"warm"|"cold": summary_us of the solve calls, with their outcomes}."""
+    point = {}
+    for mode, warm in (("warm", True), ("cold", False)):
+        qp = make_qp(warm)
+        times, outcomes = [], set()
+        for _ in range(repeats):
+            for problem in problems:
+                elapsed, (_, outcome) = timed(qp.solve, *problem)
+                times.append(elapsed)
+                outcomes.add(outcome)
+        point[mode] = summary_us(times) | {"outcomes": sorted(outcomes)}
+    return point

@@ -57,7 +57,7 @@ from scipy import sparse
 from collision_avoidance import (BarrierSettings, ReferenceLimits, SafetyFilter, SafetyMargins, Spheres, VelocityQP,
                                  closed_form_single_row, pair_barriers)
 from collision_avoidance.cone_correction import AccelerationQP
-from qp_timing import CVXOPT_DEFAULTS, ROBOTARIUM_CVXOPT, cvxopt_matrices, cvxopt_solve, summary_us, timed
+from qp_timing import CVXOPT_DEFAULTS, ROBOTARIUM_CVXOPT, cvxopt_matrices, cvxopt_solve, summary_us, timed, warm_and_cold
 from safety_qp_cone import cone_centralised_point, cone_per_aircraft_point
 
 REPO = Path(__file__).resolve().parents[1]
@@ -110,15 +110,7 @@ def per_aircraft_point(rows: int, steps: int, repeats: int, rng) -> dict:
     bodies = tunnel(rows, rng)
     problems = recorded_problems(bodies, steps)
     point = {"rows": rows, "problems": len(problems)}
-    for mode, warm in (("warm", True), ("cold", False)):
-        qp = VelocityQP(rows, warm_start=warm)
-        times, outcomes = [], set()
-        for _ in range(repeats):
-            for problem in problems:
-                elapsed, (_, outcome) = timed(qp.solve, *problem)
-                times.append(elapsed)
-                outcomes.add(outcome)
-        point[mode] = summary_us(times) | {"outcomes": sorted(outcomes)}
+    point |= warm_and_cold(lambda warm: VelocityQP(rows, warm_start=warm), problems, repeats)
     if rows == 1:
         point["closed_form"] = summary_us([timed(closed_form_single_row, v_d, normals[0], bounds[0])[0]
                                            for _ in range(repeats) for v_d, _, _, normals, bounds in problems])

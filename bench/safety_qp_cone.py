@@ -13,7 +13,7 @@ from scipy import sparse
 from collision_avoidance import Spheres
 from collision_avoidance.cone_correction import AccelerationQP, ConeReferenceCorrection, MovingSpheres, SafetyEnvelope
 from collision_avoidance.envelope import AccelerationEnvelope, wind_axes
-from qp_timing import ROBOTARIUM_CVXOPT, cvxopt_matrices, cvxopt_solve, summary_us, timed
+from qp_timing import ROBOTARIUM_CVXOPT, cvxopt_matrices, cvxopt_solve, summary_us, timed, warm_and_cold
 
 CONE_DT_S = 0.02
 CONE_RADIUS_M = 1.5
@@ -82,15 +82,7 @@ def cone_per_aircraft_point(rows: int, steps: int, repeats: int, rng) -> dict:
         state = (out.position_m + out.velocity_mps * CONE_DT_S + 0.5 * out.acceleration_mps2 * CONE_DT_S ** 2,
                  out.velocity_mps + out.acceleration_mps2 * CONE_DT_S) if out.corrected else None
     point = {"rows": rows, "problems": len(problems)}
-    for mode, warm in (("warm", True), ("cold", False)):
-        qp = AccelerationQP(rows + 2, warm_start=warm)
-        times, outcomes = [], set()
-        for _ in range(repeats):
-            for problem in problems:
-                elapsed, (_, outcome) = timed(qp.solve, *problem)
-                times.append(elapsed)
-                outcomes.add(outcome)
-        point[mode] = summary_us(times) | {"outcomes": sorted(outcomes)}
+    point |= warm_and_cold(lambda warm: AccelerationQP(rows + 2, warm_start=warm), problems, repeats)
     point["filter_call"] = summary_us(calls)
     point["filter_status"] = vars(correction.status)
     return point
