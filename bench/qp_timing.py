@@ -51,3 +51,16 @@ def warm_and_cold(make_qp, problems: list[tuple], repeats: int) -> dict:
                 outcomes.add(outcome)
         point[mode] = summary_us(times) | {"outcomes": sorted(outcomes)}
     return point
+
+
+def centralised_against_per_aircraft(times: dict, statuses: dict, filters) -> dict:
+    """A centralised point's timings (summary_us of each series), the solvers' statuses, the
+    per-aircraft filters' solves and fallbacks, and each centralised solver's median over the median
+    of one aircraft's call (`times["per_aircraft_call"]`)."""
+    point = {name: summary_us(t) for name, t in times.items()}
+    point["statuses"] = {name: sorted(s) for name, s in statuses.items()}
+    point["per_aircraft_solves"] = sum(f.status.solves for f in filters)
+    point["per_aircraft_fallbacks"] = sum(f.status.fallbacks for f in filters)
+    per_aircraft = point["per_aircraft_call"]["median_us"]
+    point["ratio_to_per_aircraft_call"] = {name: point[name]["median_us"] / per_aircraft for name in statuses}
+    return point

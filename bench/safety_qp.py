@@ -57,7 +57,8 @@ from scipy import sparse
 from collision_avoidance import (BarrierSettings, ReferenceLimits, SafetyFilter, SafetyMargins, Spheres, VelocityQP,
                                  closed_form_single_row, pair_barriers)
 from collision_avoidance.cone_correction import AccelerationQP
-from qp_timing import CVXOPT_DEFAULTS, ROBOTARIUM_CVXOPT, cvxopt_matrices, cvxopt_solve, summary_us, timed, warm_and_cold
+from qp_timing import (CVXOPT_DEFAULTS, ROBOTARIUM_CVXOPT, centralised_against_per_aircraft, cvxopt_matrices, cvxopt_solve,
+                       summary_us, timed, warm_and_cold)
 from safety_qp_cone import cone_centralised_point, cone_per_aircraft_point
 
 REPO = Path(__file__).resolve().parents[1]
@@ -218,13 +219,7 @@ def centralised_point(n: int, steps: int, rng) -> dict:
         times["per_aircraft_sum"].append(sum(calls))
         positions = positions + DT_S * velocities
     point = {"aircraft": n, "pair_rows": len(rows.pairs), "steps": steps}
-    point |= {name: summary_us(t) for name, t in times.items()}
-    point["statuses"] = {name: sorted(s) for name, s in statuses.items()}
-    point["per_aircraft_solves"] = sum(f.status.solves for f in filters)
-    point["per_aircraft_fallbacks"] = sum(f.status.fallbacks for f in filters)
-    per_aircraft = point["per_aircraft_call"]["median_us"]
-    point["ratio_to_per_aircraft_call"] = {name: point[name]["median_us"] / per_aircraft for name in statuses}
-    return point
+    return point | centralised_against_per_aircraft(times, statuses, filters)
 
 
 # --- report --------------------------------------------------------------------------------------

@@ -13,7 +13,8 @@ from scipy import sparse
 from collision_avoidance import Spheres
 from collision_avoidance.cone_correction import AccelerationQP, ConeReferenceCorrection, MovingSpheres, SafetyEnvelope
 from collision_avoidance.envelope import AccelerationEnvelope, wind_axes
-from qp_timing import ROBOTARIUM_CVXOPT, cvxopt_matrices, cvxopt_solve, summary_us, timed, warm_and_cold
+from qp_timing import (ROBOTARIUM_CVXOPT, centralised_against_per_aircraft, cvxopt_matrices, cvxopt_solve, summary_us, timed,
+                       warm_and_cold)
 
 CONE_DT_S = 0.02
 CONE_RADIUS_M = 1.5
@@ -188,10 +189,4 @@ def cone_centralised_point(n: int, steps: int, rng) -> dict:
         velocities = velocities + accelerations * CONE_DT_S
     point = {"aircraft": n, "pair_rows": len(central.pairs), "active_pair_rows_mean": float(np.mean(active_pairs)),
              "steps": steps}
-    point |= {name: summary_us(t) for name, t in times.items()}
-    point["statuses"] = {name: sorted(s) for name, s in statuses.items()}
-    point["per_aircraft_solves"] = sum(f.status.solves for f in filters)
-    point["per_aircraft_fallbacks"] = sum(f.status.fallbacks for f in filters)
-    per_aircraft = point["per_aircraft_call"]["median_us"]
-    point["ratio_to_per_aircraft_call"] = {name: point[name]["median_us"] / per_aircraft for name in statuses}
-    return point
+    return point | centralised_against_per_aircraft(times, statuses, filters)
