@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import event, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from collision_avoidance import (BarrierSettings, ReferenceLimits, ReferenceCorrection, SafetyFilter, SafetyMargins,
@@ -73,17 +73,23 @@ accelerations = st.tuples(st.floats(0.0, 4.0), st.floats(-2.0, 2.0), st.floats(-
 
 
 @settings(max_examples=60)
-@given(st.lists(accelerations, min_size=1, max_size=15), st.tuples(*[st.floats(-20.0, 20.0)] * 3).map(np.array),
+@given(st.lists(accelerations, min_size=1, max_size=15),
+       st.tuples(st.floats(-20.0, 20.0), st.floats(-20.0, 20.0), st.floats(-5.0, 5.0)).map(np.array),
        st.floats(0.0, 2 * math.pi))
+@example([np.array([0.0, 0.0, 2.0])], np.array([-5.0, 0.0, -5.0]), 0.0)
 def test_with_nothing_near_a_flyable_desired_trajectory_is_the_reference_to_the_bit(segments, velocity, bearing):
     """Bodies outside every activation region (receding, or beyond τ_on and R_near) and a desired
-    trajectory the reference can fly (a double integrator at 100-140 m/s whose acceleration, 0-4 m/s²
-    along and ±2 m/s² across, changing every 0.2 s, lies inside f·P): Algorithm 1's first branch
-    at every step."""
+    trajectory the reference can fly (a double integrator at 100-140 m/s, climbing or descending at
+    most 5 m/s at the start, whose acceleration, 0-4 m/s² along and ±2 m/s² across in the wind axes
+    of each segment's start, changing every 0.2 s, lies inside f·P): Algorithm 1's first branch at
+    every step. (With up to 20 m/s of descent, or the accelerations drawn as world-frame vectors,
+    the trajectory left the envelope: descending at 10° at 106 m/s even a constant speed needs more
+    deceleration than drag gives, and the filter rightly corrected it.)"""
     correction = cone_filter()
     p_d, v_d = np.zeros(3), np.array([120.0, 0.0, 0.0]) + velocity
     samples = []
-    for a_d in segments:
+    for a_wind in segments:
+        a_d = wind_axes(v_d) @ a_wind
         for _ in range(10):
             samples.append(Sample(p_d, v_d, a_d))
             p_d, v_d = p_d + v_d * DT_S + 0.5 * DT_S ** 2 * a_d, v_d + a_d * DT_S
