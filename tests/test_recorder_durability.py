@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import select
 import signal
 import subprocess
 import sys
@@ -46,7 +47,11 @@ def start_run_and_witness(tmp_path, processes, env):
         time.sleep(0.1)
     heard = tmp_path / "witness.jsonl"
     witness = processes.start([sys.executable, WITNESS, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--out", heard], env=env,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # Its counts are what it hears after matching every aircraft's acks; a kill before that (once
+    # seen: two aircraft with none heard) would leave nothing to compare the recording with.
+    ready, _, _ = select.select([witness.stdout], [], [], 60.0)
+    assert ready and "witnessing" in witness.stdout.readline(), "the witness did not match every aircraft's acks within 60 s"
     deadline = time.monotonic() + 120  # chunks (256 KiB each before compression) on disk
     while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 300_000:
         time.sleep(0.2)
