@@ -1,8 +1,9 @@
 # uavswarm: two user commands, each doing its own set-up on a fresh machine (Python 3.11).
 #   make demo   the paper-001 scenario: 4 aircraft processes in lockstep over DDS, dynamic trigger,
 #               recorded to MCAP, summary printed (broadcasts against one per step)
-#   make test   the whole test suite: the tests without DDS on two workers, then the DDS tests one
-#               at a time (they start processes whose timing must not compete with other tests)
+#   make test   the whole test suite: all but the wall-clock tests on two workers (lockstep DDS runs
+#               are deterministic under load), then the DDS tests whose checks depend on wall-clock
+#               timing one at a time (marker wall_clock: their processes must not compete for cores)
 .PHONY: demo test
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -18,5 +19,5 @@ demo: $(STAMP)
 	ros_ws/launch/swarm.sh --scenario ros_ws/config/paper001_formation.yaml --mode lockstep --out runs
 
 test: $(STAMP)
-	$(PY) -m pytest -m "not dds" -n 2; core=$$?; $(PY) -m pytest -m dds; dds=$$?; \
-	  [ $$core -eq 0 ] && [ $$dds -eq 0 ]
+	$(PY) -m pytest -m "not wall_clock" -n 2 --dist loadscope; parallel=$$?; $(PY) -m pytest -m wall_clock; alone=$$?; \
+	  [ $$parallel -eq 0 ] && [ $$alone -eq 0 ]

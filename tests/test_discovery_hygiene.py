@@ -18,7 +18,7 @@ from uav_sim_node.domain import COUNT, FIRST_ID
 from uav_sim_node.nodes.preflight import ENCLAVE_FILES
 from uav_sim_node.recording import read_metadata
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 
 PROBE_S = 6.0
 """Two of Fast DDS's 3 s announcement periods: the launcher's default probe (3 s) found a

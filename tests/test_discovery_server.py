@@ -23,7 +23,7 @@ from conftest import BIN, DEFAULT_SCENARIO, by_topic, recorded_swarm_run, run_sw
 from test_lockstep_e2e import DURATION_S, inprocess_run  # noqa: F401 - the 4-aircraft in-process run, a fixture
 from uav_sim_node.scenario import load
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 AIRCRAFT = ("uav1", "uav2", "uav3", "uav4")
 
 

@@ -27,7 +27,7 @@ from uav_sim_node.lockstep import parse_tick
 from uav_sim_node.recording import read_metadata, read_raw
 from uav_sim_node.scenario import load
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 IDS = ("uav1", "uav2", "uav3", "uav4")
 FAULTS = ("seed=3,drop.model=gilbert_elliott,drop.good_to_bad=0.1,drop.bad_to_good=0.3,delay.fixed_s=0.05,delay.jitter_s=0.04,"
           "duplicate.probability=0.1,reorder.probability=0.1,reorder.extra_s=0.06")

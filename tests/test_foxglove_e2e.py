@@ -28,7 +28,7 @@ from conftest import DEFAULT_SCENARIO, SWARM_SH, only_run_dir
 from uav_sim_node import wire
 from uav_sim_node.recording import msgdef_text, read_raw
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
 MESSAGE_DATA = 0x01
 WANTED = {"/uav1/state": "nav_msgs/msg/Odometry", "/swarm/markers": "visualization_msgs/msg/MarkerArray"}

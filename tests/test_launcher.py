@@ -15,7 +15,7 @@ import pytest
 from conftest import BIN, DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir, run_swarm
 from uav_sim_node.recording import read_metadata
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 DELIVERY_ALLOWANCE_S = 0.25
 """How much later than the aircraft publishes its first and last state the recorder may hear them
 (shared-memory delivery is ~0.3 ms; this is for a loaded machine)."""

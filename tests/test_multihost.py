@@ -25,7 +25,7 @@ from netns import unavailable_reason
 from witness import longest_tick_gap_s, sent_counts
 from uav_sim_node.scenario import load
 
-pytestmark = [pytest.mark.dds, pytest.mark.skipif(bool(reason := unavailable_reason()), reason=reason or "")]
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock, pytest.mark.skipif(bool(reason := unavailable_reason()), reason=reason or "")]
 
 PARTITION_DURATION_S = 60.0  # 3000 steps: still running 2 s after the start on an idle machine (600 steps took < 2 s)
 PARTITION_S = 3.0

@@ -31,7 +31,7 @@ from uav_sim_node.nodes.recorder import cdr_stamp_ns
 from uav_sim_node.recording import CHUNK_BYTES, MESSAGE_RECORD_BYTES, mcap_path_of, read_metadata
 from uav_sim_node.scenario import load
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 WITNESS = Path(__file__).resolve().parent / "witness.py"
 IDS = ("uav1", "uav2", "uav3", "uav4")
 

@@ -149,6 +149,7 @@ def interval_errors_ms(arrivals: list[tuple[float, int, str]], rate: float, keep
 
 @pytest.mark.parametrize("rate", [1.0, 4.0])
 @pytest.mark.dds
+@pytest.mark.wall_clock
 def test_replay_delivers_everything_in_order_with_recorded_timing(recording, dds_env, processes, tmp_path, rate):
     run, recorded = recording
     expected = sum(len(m) for m in recorded.values())
@@ -218,6 +219,7 @@ def test_replay_delivers_everything_in_order_with_recorded_timing(recording, dds
 
 # -- interruption -----------------------------------------------------------------------------
 @pytest.mark.dds
+@pytest.mark.wall_clock
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_replay_interrupted_while_waiting_exits_130(recording, dds_env, processes, tmp_path, signum):
     run, _ = recording

@@ -20,7 +20,7 @@ import pytest
 from conftest import DEFAULT_SCENARIO
 from uav_sim_node.recording import read_metadata
 
-pytestmark = pytest.mark.dds
+pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 
 TRIALS = 60
 """In-process trials: a 1-in-15 failure survives 60 of them with probability (14/15)^60 < 2e-2."""
