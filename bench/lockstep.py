@@ -18,7 +18,8 @@ a point re-measured alone (--aircraft N) replaces only itself in the results fil
 not run (--sections) is kept from the file. --profile N: one more lockstep run of N aircraft
 with uav1 under cProfile, its top functions by own time written to the results.
 Real time: N = 4, 8, 16 at 50 Hz and N = 32 at 20 Hz, 20 s each: CPU load of all aircraft
-and the recorder (share of the machine's cores), neighbour delivery ratio (broadcasts received
+and the recorder (share of the machine's cores; per aircraft-step, with the N it allows at the
+rate, `cpu_capacity`), neighbour delivery ratio (broadcasts received
 over broadcasts sent to in-neighbours, from the nodes' counters), timer lateness p50/p99/max and
 deadline misses per aircraft. Every run keeps discovery on localhost and gets its own domain.
 First, a probe measures how often the host itself stalls an idle process (see `host_stalls`).
@@ -178,14 +179,29 @@ PROFILED = {"try_step (release, step, publishing, ack)": ("aircraft.py", "try_st
 """What the profile of one aircraft is split into: (file, function, cumulative or own CPU)."""
 
 
+def cpu_capacity(aircraft_cpu_s: float, recorder_cpu_s: float, aircraft_steps: int, rate_hz: float, cores: int) -> dict:
+    """CPU per aircraft-step (ms) of the aircraft processes (step, publishing, receiving, DDS
+    threads) and of the recorder, and the largest N whose CPU demand at `rate_hz` fits the
+    machine's cores: cores / (rate · (aircraft + recorder CPU per aircraft-step)). The estimate
+    is linear in N, as the measured cost per aircraft-step is about constant in N (a ring graph:
+    every aircraft hears two neighbours whatever N); a run near the bound misses deadlines
+    already, since the processes' work comes in bursts at the same instants."""
+    per_step_s = (aircraft_cpu_s + recorder_cpu_s) / aircraft_steps
+    return {"aircraft_cpu_ms_per_aircraft_step": 1e3 * aircraft_cpu_s / aircraft_steps,
+            "recorder_cpu_ms_per_aircraft_step": 1e3 * recorder_cpu_s / aircraft_steps,
+            "cpu_bound_aircraft_at_rate": cores / (rate_hz * per_step_s)}
+
+
 def realtime_point(n: int, rate_hz: float, out: Path, duration_s: float, workdir: Path) -> dict:
     r = run(scenario_at_rate(rate_hz, workdir), n, "realtime", duration_s, out)
     s = r["stats"]
     per = s["aircraft"].values()
-    cpu = sum(a["cpu_s"] or 0.0 for a in per) + (r["recorder_cpu_s"] or 0.0)
+    aircraft_cpu = sum(a["cpu_s"] or 0.0 for a in per)
+    cpu = aircraft_cpu + (r["recorder_cpu_s"] or 0.0)
     cores = os.cpu_count() or 1
     return {"aircraft": n, "rate_hz": rate_hz, "duration_s": duration_s, "wall_time_s": s["wall_time_s"],
             "real_time_factor": s["real_time_factor"], "cpu_load_share_of_machine": cpu / s["wall_time_s"] / cores,
+            **cpu_capacity(aircraft_cpu, r["recorder_cpu_s"] or 0.0, n * (s["steps"] + 1), rate_hz, cores),
             "delivery_ratio": s["delivery_ratio"], "broadcasts_lost_to_recorder": sum(a["broadcasts_lost"] or 0 for a in per),
             "deadline_misses_total": sum(a["deadline_misses"] or 0 for a in per),
             "lateness_p50_ms_median": 1e3 * sorted(a["lateness_p50_s"] for a in per)[len(s["aircraft"]) // 2],

@@ -12,9 +12,11 @@ each under `flock /tmp/uavswarm-measure.lock`, a few minutes apiece).
 Per point: start-up time (from launching swarm.sh to the moment every aircraft was ready, which
 is the recorder's start stamp less its fixed START_DELAY_S lead); the real-time measures of
 bench/lockstep.py (`realtime_point`: CPU load of the aircraft and recorder as a share of the
-machine, neighbour delivery ratio, deadline misses, lateness); deadline misses as a share of all
-aircraft-steps; the discovery server's CPU time; and the host-stall probe and load average taken
-just before, so a figure is read against its machine. A run that fails to start is recorded with
+machine, neighbour delivery ratio, deadline misses, lateness, and the CPU per aircraft-step of the
+aircraft processes and of the recorder with the N that CPU allows at the point's rate on this
+machine, `cpu_capacity`); deadline misses as a share of all aircraft-steps; the discovery
+server's CPU time; and the host-stall probe and load average taken just before, so a figure is
+read against its machine. A run that fails to start is recorded with
 the number of aircraft that gave up discovering their peers. The launcher's foreign-node probe
 is off (UAVSWARM_PROBE_S=0): each run claims a domain of its own, and the probe's fixed 3 s
 would only pad the start-up time; the settle time is raised (UAVSWARM_SETTLE_S, see SETTLE_S).
@@ -90,7 +92,8 @@ def failure_facts(run_dir: Path, launched: float) -> dict:
 
 def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: Path) -> dict:
     os.environ.update(UAVSWARM_DISCOVERY=discovery, UAVSWARM_PROBE_S="0", UAVSWARM_SETTLE_S=str(SETTLE_S))  # the launcher's defaults
-    out = workdir / f"runs_{discovery}"
+    out = workdir / f"runs_{discovery}_{n}_{rate_hz:g}hz"
+    run_dir = out / f"realtime_{n}_0"  # the one run `realtime_point` makes there (lockstep.run's naming)
     point = {"discovery": discovery, "aircraft": n, "rate_hz": rate_hz, "duration_s": duration_s,
              "measured_at": time.strftime("%Y-%m-%d %H:%M:%S"), "load_average_1min_before": os.getloadavg()[0],
              "host": host_stalls(HOST_PROBE_S)}
@@ -98,14 +101,12 @@ def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: 
     try:
         point.update(realtime_point(n, rate_hz, out, duration_s, workdir))
     except RuntimeError as err:
-        run_dir = out / f"realtime_{n}"
         said = [line for line in str(err).splitlines() if line.startswith("swarm.sh:")]
         point.update(started=False, failed=True, launcher_said=[line for line in said if " exited with status " not in line][:4],
                      processes_failed=sum(" exited with status " in line for line in said))
         if run_dir.exists():
             point.update(failure_facts(run_dir, launched))
         return point
-    run_dir = out / f"realtime_{n}"
     steps = round(duration_s * rate_hz) + 1
     server_cpu = server_cpu_s(run_dir)
     point.update(started=True, failed=False, startup_s=start_epoch_s(run_dir) - START_DELAY_S - launched,
@@ -123,7 +124,9 @@ def describe(p: dict) -> str:
                 f"{p.get('aircraft_finished')} finished; {' / '.join(p['launcher_said'])}")
     return (f"{head} start-up {p['startup_s']:5.1f} s, load {100 * p['cpu_load_share_of_machine']:5.1f} %, "
             f"RTF {p['real_time_factor']:.3f}, misses {100 * p['deadline_miss_share']:.2f} %, "
-            f"delivery {100 * p['delivery_ratio']:.2f} %, lateness p99 {p['lateness_p99_ms_worst']:.0f} ms "
+            f"delivery {100 * p['delivery_ratio']:.2f} %, lateness p99 {p['lateness_p99_ms_worst']:.0f} ms, "
+            f"CPU {p['aircraft_cpu_ms_per_aircraft_step']:.2f} + {p['recorder_cpu_ms_per_aircraft_step']:.2f} ms per aircraft-step "
+            f"(CPU bound N = {p['cpu_bound_aircraft_at_rate']:.0f} at {p['rate_hz']:g} Hz) "
             f"(host: {p['host']['stalls_per_s']:.1f} stalls/s, load avg {p['load_average_1min_before']:.1f})")
 
 

@@ -27,7 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from .. import wire
+from .. import codec, wire
 from ..codec import CodecError, decode_odometry
 from ..lockstep import RecorderLedger, parse_tick
 from ..onboard import DIAGNOSTICS_PERIOD_S
@@ -45,6 +45,11 @@ to reach every aircraft."""
 COMPLETED = "completed"
 WRITTEN_HERE = ("/swarm/markers", "/clock", "/swarm/start")
 """Topics the recorder writes itself rather than hears (the clock's /clock is rebuilt from the ticks)."""
+
+
+def ack_bytes(step: int) -> bytes:
+    """The recorder's acknowledgement of `step` (it sends no broadcasts), as CDR bytes."""
+    return codec.encode_uint64_multi_array(codec.UInt64MultiArray((step, 0)))
 
 
 def cdr_stamp_ns(data: bytes) -> int:
@@ -157,20 +162,21 @@ class Recorder:
     def on_tick(self, data: bytes) -> None:
         """Tick k is recorded, with the /clock message of t_k that use_sim_time readers expect;
         the end tick (k = K+1) only announces the last broadcast counts."""
-        k, broadcasts_sent = parse_tick(wire.deserialize_message(data, wire.UInt64MultiArray).data, self.scenario.ids)
+        k, broadcasts_sent = parse_tick(codec.decode_uint64_multi_array(data).data, self.scenario.ids)
         self.ledger.on_tick(k, broadcasts_sent)
         if k > self.scenario.final_step:
             return
         t_s = k * self.scenario.step_s
-        t_ns = wire.nanoseconds_of(wire.stamp_of(t_s))
+        stamp = wire.cdr_stamp(t_s)
+        t_ns = wire.nanoseconds_of(stamp)
         self.write("/lockstep/tick", t_ns, data)
-        self.write("/clock", t_ns, wire.serialize_message(wire.clock_message(t_s)))
+        self.write("/clock", t_ns, codec.encode_clock(stamp))
         self.sim_s = t_s
         self.progress.update(t_s)
 
     def acknowledge(self) -> None:
         while self.next_ack <= self.scenario.final_step and self.ledger.complete(self.next_ack):
-            self.ack_publisher.publish(wire.ack_message(self.next_ack, 0))
+            self.ack_publisher.publish(ack_bytes(self.next_ack))
             self.ledger.forget(self.next_ack)
             self.next_ack += 1
 
@@ -179,8 +185,7 @@ class Recorder:
         return self.next_ack > self.scenario.final_step
 
     def on_realtime_diagnostics(self, topic: str, data: bytes) -> None:
-        msg = wire.deserialize_message(data, wire.DiagnosticArray)
-        for status in msg.status:
+        for status in codec.decode_diagnostic_array(data).status:
             if status.name.endswith("/timing"):
                 step = int({kv.key: kv.value for kv in status.values}["step"])
                 self.sim_s = max(self.sim_s, step * self.scenario.step_s)
@@ -218,7 +223,7 @@ class Recorder:
 
     def announce_ready(self) -> None:
         if self.next_ack == 0 and self.ack_publisher is not None:
-            self.ack_publisher.publish(wire.ack_message(READY_STEP, 0))
+            self.ack_publisher.publish(ack_bytes(READY_STEP))
 
     def run(self, discovery_timeout_s: float, realtime_timeout_s: float) -> str:
         """Record until the run is complete; returns COMPLETED, or 'timeout' when a real-time run
