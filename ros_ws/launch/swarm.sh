@@ -110,6 +110,19 @@ read -r -a ids <<<"$(sed -n 's/^aircraft=//p' <<<"$facts")"
 planner=$(sed -n 's/^planner=//p' <<<"$facts")
 read -r -a killed_ids <<<"$(sed -n 's/^killed=//p' <<<"$facts")"
 process_faults=$(sed -n 's/^process_faults=//p' <<<"$facts")
+# One ROS 2 domain on one host holds at most MAX_PARTICIPANTS DDS participants (one per process):
+# each takes two of the domain's 250 UDP ports after its first ten (ROS 2, "About Domain ID",
+# participant constraints). Past it the last processes fail to open their ports and never discover.
+MAX_PARTICIPANTS=120
+participants=$(( ${#ids[@]} + 1 ))  # the aircraft and the recorder
+[ "$mode" = lockstep ] && participants=$((participants + 1))
+[ "$planner" = true ] && participants=$((participants + 1))
+[ -n "$foxglove_port" ] && participants=$((participants + 1))
+[ "$process_faults" = yes ] && participants=$((participants + 1))
+if [ "$participants" -gt "$MAX_PARTICIPANTS" ]; then
+  echo "swarm.sh: ${#ids[@]} aircraft make $participants DDS participants with this run's other processes: one ROS 2 domain on one host holds at most $MAX_PARTICIPANTS (two UDP ports each in the domain's 250); fly at most $(( ${#ids[@]} - participants + MAX_PARTICIPANTS )) aircraft" >&2
+  exit 2
+fi
 # every broadcast of the run carries this number; receivers drop broadcasts without it (foreign writers)
 run_token=$(( (RANDOM << 30 | RANDOM << 15 | RANDOM) + 1 ))
 [ -n "$timeout" ] || timeout=$("$PY" -c "import sys; print(int(120 + 20 * float(sys.argv[1]) + 2 * int(sys.argv[2])))" "$sim_duration" "${#ids[@]}")
