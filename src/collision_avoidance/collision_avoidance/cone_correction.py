@@ -81,7 +81,7 @@ and is counted in `status.fallbacks`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -116,6 +116,8 @@ class MovingSpheres:
     centres_m: np.ndarray
     velocities_mps: np.ndarray
     radii_m: np.ndarray
+    spheres: Spheres = field(init=False, repr=False, compare=False)
+    """The same bodies without their velocities, validated here once (the velocity filters read these)."""
 
     def __post_init__(self):
         spheres = Spheres(self.centres_m, self.radii_m)
@@ -127,6 +129,7 @@ class MovingSpheres:
         object.__setattr__(self, "centres_m", spheres.centres_m)
         object.__setattr__(self, "radii_m", spheres.radii_m)
         object.__setattr__(self, "velocities_mps", velocities)
+        object.__setattr__(self, "spheres", spheres)
 
     @classmethod
     def none(cls) -> MovingSpheres:

@@ -19,11 +19,15 @@ position p_i (Algorithm 1's input) and the neighbours as this aircraft knows the
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .potentials import Spheres
 from .safety_qp import PASS_THROUGH, FilterStatus, positive_finite
+
+if TYPE_CHECKING:
+    from .cone_correction import MovingSpheres
 
 
 @dataclass(frozen=True)
@@ -75,10 +79,10 @@ class ReferenceCorrection:
     def status(self):
         return self.filter.status
 
-    def correct_for(self, own: OwnState, desired, neighbours: Spheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
+    def correct_for(self, own: OwnState, desired, neighbours: MovingSpheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
         """Algorithm 1's common call (see `cone_correction.ConeReferenceCorrection.correct_for`); the
         velocity filters read the neighbours' positions only."""
-        return self.correct(own.position_m, desired, Spheres(neighbours.centres_m, neighbours.radii_m), obstacles, neighbour_shares)
+        return self.correct(own.position_m, desired, neighbours.spheres, obstacles, neighbour_shares)
 
     def correct(self, position_m, desired, neighbours: Spheres, obstacles: Spheres, neighbour_shares=None) -> CorrectedReference:
         """`desired`: the desired trajectory's sample at t_k (position_m, velocity_mps, acceleration_mps2);

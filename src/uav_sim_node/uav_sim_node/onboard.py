@@ -55,17 +55,30 @@ class OnboardStack:
         broadcasts. The order puts the lockstep critical path first: the broadcast (neighbours
         need it at the next step), then the ack (the clock's next tick waits for it; after the
         broadcast, so that an aircraft killed between the two never announces a broadcast it did
-        not send), then what only the recorder reads: state, cmd, diagnostics when due."""
+        not send), then what only the recorder reads (`records`)."""
+        broadcast = self.act(k)
+        out = [] if broadcast is None else [broadcast]
+        out.append((self.topic("ack"), codec.encode_uint64_multi_array(codec.UInt64MultiArray((k, self.agent.gate.counters.events)))))
+        return out + self.records(k, timing)
+
+    def act(self, k: int) -> Optional[tuple[str, bytes]]:
+        """Step k's decision alone: the reports due reach the neighbour table, the aircraft decides
+        (not at K), and its broadcast comes back as (topic, CDR bytes), None when it sends none.
+        The in-process runner without hooks calls only this: nobody reads the other messages."""
         agent = self.agent
-        t = agent.time_of(k)
         for report in self.delivery.due(k):
             agent.neighbours.receive(report)
         report = agent.decide(k) if k < self.final_step else None
-        out = [(self.topic("broadcast"), codec.encode_odometry(wire.broadcast_fields(report, self.run_token)))] if report is not None else []
-        out.append((self.topic("ack"), codec.encode_uint64_multi_array(codec.UInt64MultiArray((k, agent.gate.counters.events)))))
-        out.append((self.topic("state"), codec.encode_odometry(wire.state_fields(self.id, t, agent.kinematics()))))
+        if report is None:
+            return None
+        return self.topic("broadcast"), codec.encode_odometry(wire.broadcast_fields(report, self.run_token))
+
+    def records(self, k: int, timing: Optional[dict] = None) -> list[tuple[str, bytes]]:
+        """What only the recorder reads of step k, after `act(k)`: state, cmd (not at K), diagnostics when due."""
+        t = self.agent.time_of(k)
+        out = [(self.topic("state"), codec.encode_odometry(wire.state_fields(self.id, t, self.agent.kinematics())))]
         if k < self.final_step:
-            out.append((self.topic("cmd"), codec.encode_vector3_stamped(wire.command_fields(t, agent.command))))
+            out.append((self.topic("cmd"), codec.encode_vector3_stamped(wire.command_fields(t, self.agent.command))))
         if self.diagnostics_due(k):
             out.append((self.topic("diagnostics"), codec.encode_diagnostic_array(wire.diagnostics_fields(t, self.diagnostics(k, timing)))))
         return out

@@ -65,31 +65,35 @@ class InProcessSwarm:
         return [s for s in self.stacks if (killed := self.scenario.faults.killed_at_s(s.id)) is None or t < killed]
 
     def step(self, k: int, hooks: Iterable[StepHook] = ()) -> None:
+        """Step k. Without hooks nobody reads the step's messages: only the broadcasts are made."""
         hooks = tuple(hooks)
         stacks = self.alive(k)
         for stack in stacks:
             stack.advance(k)
         for hook in hooks:
             hook.advanced(k, self)
-        stamp = wire.cdr_stamp(k * self.scenario.step_s)
-        t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-        sent_so_far = {s.id: s.agent.gate.counters.events for s in self.stacks}
-        messages = [("/lockstep/tick", codec.encode_uint64_multi_array(codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, sent_so_far))))),
-                    ("/clock", codec.encode_clock(stamp))]
+        messages = self.clock_messages(k) if hooks else []
         broadcasts = []
         for stack in stacks:
-            for topic, data in stack.decide(k):
-                if topic.endswith("/ack"):
-                    continue  # the ticks carry what acks say
-                messages.append((topic, data))
-                if topic.endswith("/broadcast"):
-                    broadcasts.append((stack.id, data))
+            broadcast = stack.act(k)  # each aircraft's messages as the distributed runner records them; its ack is in the ticks
+            if broadcast is not None:
+                broadcasts.append((stack.id, broadcast[1]))
+            if hooks:
+                messages += ([] if broadcast is None else [broadcast]) + stack.records(k)
         for sender, data in broadcasts:
             msg = codec.decode_odometry(data)  # one reading for every receiver: the codec's tuples are immutable
             for receiver in self.out_neighbours[sender]:
                 self.by_id[receiver].on_broadcast(sender, msg)
-        for hook in hooks:
-            hook.published(k, t_ns, messages)
+        if hooks:
+            stamp = wire.cdr_stamp(k * self.scenario.step_s)
+            for hook in hooks:
+                hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
+
+    def clock_messages(self, k: int) -> list[tuple[str, bytes]]:
+        """Tick k (the broadcasts every aircraft has sent before step k) and /clock at t_k."""
+        sent_so_far = {s.id: s.agent.gate.counters.events for s in self.stacks}
+        return [("/lockstep/tick", codec.encode_uint64_multi_array(codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, sent_so_far))))),
+                ("/clock", codec.encode_clock(wire.cdr_stamp(k * self.scenario.step_s)))]
 
     def run(self, hooks: Iterable[StepHook] = (), progress: Optional[Callable[[float], None]] = None) -> float:
         """Steps 0..K; returns the wall time taken (s)."""
