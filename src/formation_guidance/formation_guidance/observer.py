@@ -238,7 +238,7 @@ class ObserverErrors:
 
 def _vector(name: str, value) -> np.ndarray:
     vector = np.asarray(value, float)
-    if vector.shape != (AXES,) or not np.all(np.isfinite(vector)):
+    if vector.shape != (AXES,) or not np.isfinite(vector).all():
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
     return vector
 
@@ -269,7 +269,8 @@ class _FiniteTimeObserver:
         the next step all read them. The state's arrays are replaced, never changed in place, so
         the same arrays mean the same values."""
         state = (self._position_m, self._velocity_mps, self.network.weights)
-        if self._current is None or any(a is not b for a, b in zip(self._current[0], state)):
+        current = self._current
+        if current is None or current[0][0] is not state[0] or current[0][1] is not state[1] or current[0][2] is not state[2]:
             basis = self.network.basis(self._velocity_mps)
             values = (self._position_m.copy(), self._velocity_mps.copy(), self.network.weights.T @ basis)  # output(v̂), eq. 18
             for array in (basis, *values):

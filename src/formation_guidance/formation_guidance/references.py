@@ -4,6 +4,7 @@ from __future__ import annotations
 import bisect
 import functools
 import math
+import weakref
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -22,29 +23,38 @@ class Reference(Protocol):
 
 
 SAMPLE_CACHE_SIZE = 4096
-"""Samples kept per reference class: a few per aircraft and step."""
+"""Samples a reference keeps before it forgets them all: a few per aircraft and step."""
+_SAMPLES = "_remembered_samples"
+_shared_tables: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""Reference → its table t → sample, one table per set of equal references."""
 
 
 def memoised(sample):
     """`sample(reference, t)` remembered by (reference, t): a reference is a frozen value and its
     sample a pure function of time, and every aircraft samples its own and each in-neighbour's
     reference at the same t_k (and at the stamps of their broadcasts), so most calls repeat one
-    already made, by this aircraft or another holding an equal reference. The arrays of a sample
-    are shared by those callers and therefore read-only (a reference with an unhashable field is
-    sampled afresh each call)."""
-    @functools.lru_cache(maxsize=SAMPLE_CACHE_SIZE)
-    def remembered(reference, t: float) -> ReferenceSample:
-        result = sample(reference, t)
-        for array in (result.position_m, result.velocity_mps, result.acceleration_mps2):
-            array.flags.writeable = False
-        return result
-
+    already made, by this aircraft or another holding an equal reference. Equal references share
+    one table (found by hash once per reference object, which then holds it: hashing a reference
+    on every call would cost more than many samples); the arrays of a sample are shared by those
+    callers and therefore read-only. A reference with an unhashable field is sampled afresh each
+    call."""
     @functools.wraps(sample)
     def wrapper(reference, t: float) -> ReferenceSample:
-        try:
-            return remembered(reference, t)
-        except TypeError:  # an unhashable field (an array given for a tuple): computed every time
-            return sample(reference, t)
+        table = reference.__dict__.get(_SAMPLES)
+        if table is None:
+            try:
+                table = _shared_tables.setdefault(reference, {})
+            except TypeError:  # an unhashable field (an array given for a tuple): computed every time
+                return sample(reference, t)
+            object.__setattr__(reference, _SAMPLES, table)  # a cache, not a field: equality and hash ignore it
+        result = table.get(t)
+        if result is None:
+            if len(table) >= SAMPLE_CACHE_SIZE:
+                table.clear()
+            result = table[t] = sample(reference, t)
+            for array in (result.position_m, result.velocity_mps, result.acceleration_mps2):
+                array.flags.writeable = False
+        return result
     return wrapper
 
 

@@ -24,6 +24,9 @@ from collision_avoidance import AccelerationEnvelope
 from .frames import course_to_yaw, velocity_from_course, wrap_angle, yaw_to_course
 
 GRAVITY_MPS2 = 9.8  # paper 001, §4: g = 9.8 m/s²
+GRAVITY_VECTOR_MPS2 = np.array([0.0, 0.0, GRAVITY_MPS2])
+"""E_i of eq. (3), ENU (m/s²); read-only, shared by every step."""
+GRAVITY_VECTOR_MPS2.flags.writeable = False
 
 Disturbance = Callable[[float], np.ndarray]
 """Time → additive ENU acceleration disturbance d_i(t) (m/s²), paper 001 eq. (3)."""
@@ -134,18 +137,18 @@ class PointMassPlant:
         lift-up, and left: positive L sin φ turns counter-clockwise, increasing the ENU yaw ψ)."""
         cg, sg = math.cos(flight_path_rad), math.sin(flight_path_rad)
         cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-        return np.array([
-            [cg * cy, -sg * cy, -sy],
-            [cg * sy, -sg * sy, cy],
-            [sg, cg, 0.0],
-        ])
+        return np.array((
+            cg * cy, -sg * cy, -sy,
+            cg * sy, -sg * sy, cy,
+            sg, cg, 0.0,
+        )).reshape(3, 3)  # built flat: the same C-ordered matrix in less time than from nested rows
 
     def known_acceleration(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         """B_i u_i − E_i of eq. (3) (m/s², ENU): what the input does, without the disturbance.
 
         Eq. (3) lists the drag in E_i as well as in u₁ = T − D; with u₁ = T − D (eq. 1's form,
         and the issue's) that would count it twice, so here E_i is gravity alone."""
-        return self.input_matrix(state[1], state[2]) @ np.asarray(command, float) / self.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
+        return self.input_matrix(state[1], state[2]) @ np.asarray(command, float) / self.mass_kg - GRAVITY_VECTOR_MPS2
 
     def acceleration(self, state: np.ndarray, command: np.ndarray, t: float) -> np.ndarray:
         """v' = B_i u_i − E_i + w, eq. (3): the ENU acceleration eq. (1) produces."""
@@ -201,7 +204,7 @@ class PointMassPlant:
         airspeed, gamma, yaw = state[0], state[1], state[2]
         m, g = self.mass_kg, GRAVITY_MPS2
         wind_axes = self.input_matrix(gamma, yaw)  # orthonormal: inverse = transpose
-        u = m * wind_axes.T @ (np.asarray(accel_des, float) + np.array([0.0, 0.0, g]))
+        u = m * wind_axes.T @ (np.asarray(accel_des, float) + GRAVITY_VECTOR_MPS2)
         drag = self.drag_n(airspeed)
         u[0] = min(max(u[0], -drag), self.limits.max_thrust_n - drag)
         if airspeed < self.limits.min_airspeed_mps:
