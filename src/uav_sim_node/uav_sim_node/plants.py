@@ -68,6 +68,17 @@ class Plant(Protocol):
     def command_for(self, state: np.ndarray, velocity_des: np.ndarray, accel_des: np.ndarray) -> np.ndarray: ...
 
 
+def wind_axes_of(cos_flight_path: float, sin_flight_path: float, cos_yaw: float, sin_yaw: float) -> np.ndarray:
+    """The wind axes as the columns of a 3×3 matrix (`PointMassPlant.input_matrix`), from the
+    cosines and sines of the flight-path angle γ and the ENU yaw ψ."""
+    cg, sg, cy, sy = cos_flight_path, sin_flight_path, cos_yaw, sin_yaw
+    return np.array((
+        cg * cy, -sg * cy, -sy,
+        cg * sy, -sg * sy, cy,
+        sg, cg, 0.0,
+    )).reshape(3, 3)  # built flat: the same C-ordered matrix in less time than from nested rows
+
+
 @dataclass(frozen=True)
 class PointMassLimits:
     """min_load_factor ≤ 0: the most negative lift, in g (0: lift never pulls downwards)."""
@@ -135,13 +146,7 @@ class PointMassPlant:
     def input_matrix(self, flight_path_rad: float, yaw_rad: float) -> np.ndarray:
         """B_i of eq. (3) without the 1/m factor: columns are the wind axes (along the velocity,
         lift-up, and left: positive L sin φ turns counter-clockwise, increasing the ENU yaw ψ)."""
-        cg, sg = math.cos(flight_path_rad), math.sin(flight_path_rad)
-        cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-        return np.array((
-            cg * cy, -sg * cy, -sy,
-            cg * sy, -sg * sy, cy,
-            sg, cg, 0.0,
-        )).reshape(3, 3)  # built flat: the same C-ordered matrix in less time than from nested rows
+        return wind_axes_of(math.cos(flight_path_rad), math.sin(flight_path_rad), math.cos(yaw_rad), math.sin(yaw_rad))
 
     def known_acceleration(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         """B_i u_i − E_i of eq. (3) (m/s², ENU): what the input does, without the disturbance.
@@ -169,20 +174,21 @@ class PointMassPlant:
     def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         airspeed, gamma, yaw = state[0], state[1], state[2]
         thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
+        cg, sg, cy, sy = math.cos(gamma), math.sin(gamma), math.cos(yaw), math.sin(yaw)  # each worked out once per stage
         if self.disturbance is no_disturbance:  # Bᵀ·0 is +0.0 on every axis: the same sums without building B
             d_along = d_up = d_side = 0.0
         else:
-            d_along, d_up, d_side = self.input_matrix(gamma, yaw).T @ self.disturbance(t)
+            d_along, d_up, d_side = wind_axes_of(cg, sg, cy, sy).T @ self.disturbance(t)
         m, g = self.mass_kg, GRAVITY_MPS2
         if self.drag_error_fraction:
             d_along = d_along - self.unmodelled_drag_mps2(airspeed)
         return np.array([
-            thrust_minus_drag / m - g * math.sin(gamma) + d_along,
-            (lift_cos_bank - m * g * math.cos(gamma)) / (m * airspeed) + d_up / airspeed,
-            (lift_sin_bank / m + d_side) / (airspeed * math.cos(gamma)),
-            airspeed * math.cos(gamma) * math.cos(yaw),
-            airspeed * math.cos(gamma) * math.sin(yaw),
-            airspeed * math.sin(gamma),
+            thrust_minus_drag / m - g * sg + d_along,
+            (lift_cos_bank - m * g * cg) / (m * airspeed) + d_up / airspeed,
+            (lift_sin_bank / m + d_side) / (airspeed * cg),
+            airspeed * cg * cy,
+            airspeed * cg * sy,
+            airspeed * sg,
         ])
 
     def step(self, state, command, t, dt):
