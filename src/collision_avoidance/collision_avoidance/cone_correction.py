@@ -89,7 +89,7 @@ import numpy as np
 from .collision_cone import BarrierRows, CollisionCone
 from .correction import CorrectedReference, OwnState
 from .envelope import AccelerationEnvelope, wind_axes
-from .potentials import Spheres
+from .potentials import Spheres, all_finite
 from .safety_qp import (FALLBACK, PASS_THROUGH, REFERENCE_FEASIBLE, RELAXATION_WEIGHT, FilterStatus, VelocityQP,
                         finite_vector, positive_finite)
 
@@ -123,7 +123,7 @@ class MovingSpheres:
         spheres = Spheres(self.centres_m, self.radii_m)
         velocities = np.asarray(self.velocities_mps, dtype=float)
         velocities = velocities.reshape(0, 3) if velocities.size == 0 else velocities
-        if velocities.shape != spheres.centres_m.shape or not np.isfinite(velocities).all():
+        if velocities.shape != spheres.centres_m.shape or not all_finite(velocities):
             raise ValueError(f"velocities of shape {velocities.shape}: expected finite numbers, one 3-vector (m/s) "
                              "per centre")
         object.__setattr__(self, "centres_m", spheres.centres_m)

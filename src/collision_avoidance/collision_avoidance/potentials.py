@@ -14,9 +14,16 @@ Every function here is vectorised over the k bodies.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+
+def all_finite(values: np.ndarray) -> bool:
+    """Whether every entry of a float array is finite: `np.isfinite(values).all()`, read as Python
+    floats (the same verdict, in a fraction of the time on the few numbers checked every step)."""
+    return all(map(math.isfinite, values.ravel().tolist()))
 
 
 @dataclass(frozen=True)
@@ -37,9 +44,9 @@ class Spheres:
             raise ValueError(f"sphere centres of shape {centres.shape}: expected k×3 (m)")
         if len(radii) != len(centres):
             raise ValueError(f"{len(centres)} centres but {len(radii)} radii: expected one radius per centre")
-        if not np.isfinite(centres).all():
+        if not all_finite(centres):
             raise ValueError("sphere centres must be finite numbers (m)")
-        if not ((radii > 0.0).all() and np.isfinite(radii).all()):
+        if not all(0.0 < r < math.inf for r in radii.tolist()):
             raise ValueError(f"sphere radii {radii}: expected finite numbers > 0 (m)")
         object.__setattr__(self, "centres_m", centres)
         object.__setattr__(self, "radii_m", radii)

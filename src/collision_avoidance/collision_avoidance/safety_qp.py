@@ -65,7 +65,7 @@ import numpy as np
 import osqp
 from scipy import sparse
 
-from .potentials import SafetyMargins, Spheres
+from .potentials import SafetyMargins, Spheres, all_finite
 
 SOLVED = "solved"
 REFERENCE_FEASIBLE = "reference feasible"
@@ -402,6 +402,6 @@ def positive_finite(value: float, name: str, expected: str) -> float:
 def finite_vector(value, name: str) -> np.ndarray:
     """A copy of `value` as a float vector of 3 finite numbers, or ValueError naming `name`."""
     vector = np.array(value, dtype=float)
-    if vector.shape != (3,) or not np.isfinite(vector).all():
+    if vector.shape != (3,) or not all_finite(vector):
         raise ValueError(f"{name} = {value!r}: expected 3 finite numbers")
     return vector

@@ -107,7 +107,7 @@ class AdaptiveBasisNetwork:
               dt: float) -> None:
         """One Euler step of eq. 19, Ψ̂' = −υ ϑ(y) sᵀ − η ‖s‖ Ψ̂, with the basis values ϑ(y) and the
         error signal s = tanh^ξ₁(p̃)."""
-        rate = (-learning_rate * np.outer(basis, error_signal)
+        rate = (-learning_rate * (basis[:, None] * error_signal)  # ϑ sᵀ, as np.outer forms it, without its wrapper
                 - leakage * np.linalg.norm(error_signal) * self.weights)
         self.weights = self.weights + dt * rate
 
@@ -149,7 +149,12 @@ class FuzzyWaveletNetwork(AdaptiveBasisNetwork):
         Computed from log μ_i so that an input far from every centre still gets the nearest rules
         rather than 0/0.
         """
-        log_memberships = -np.sum(((inputs - self.centres) / self.widths) ** 2, axis=1)
+        return self._normalised_firing((inputs - self.centres) / self.widths)
+
+    @staticmethod
+    def _normalised_firing(scaled_inputs: np.ndarray) -> np.ndarray:
+        """μ̄_i from the inputs' offsets from the centres in widths, (y_j − b_ij)/σ_ij."""
+        log_memberships = -(scaled_inputs ** 2).sum(axis=1)
         strengths = np.exp(log_memberships - log_memberships.max())
         return strengths / strengths.sum()
 
@@ -158,7 +163,11 @@ class FuzzyWaveletNetwork(AdaptiveBasisNetwork):
         return mexican_hat((inputs - self.translations) / self.dilations)
 
     def basis(self, inputs: np.ndarray) -> np.ndarray:
-        return (self.firing_strengths(inputs)[:, None] * self.wavelets(inputs)).ravel()
+        scaled = (inputs - self.centres) / self.widths
+        # with the default wavelets (c = b, s = σ) their dilated inputs are these very offsets
+        shared = self.translations is self.centres and self.dilations is self.widths
+        wavelets = mexican_hat(scaled) if shared else self.wavelets(inputs)
+        return (self._normalised_firing(scaled)[:, None] * wavelets).ravel()
 
 
 class RadialBasisNetwork(AdaptiveBasisNetwork):
