@@ -128,14 +128,16 @@ class FormationChangeReference:
         if not self.time_constant_s > 0.0:
             raise ValueError(f"time_constant_s = {self.time_constant_s}: expected a positive time constant (s)")
 
-    def _start_offsets(self) -> list[np.ndarray]:
-        """o(t_s) for every stage s: where each transition starts from (stage 0 holds o_0)."""
+    @functools.cached_property
+    def _start_offsets(self) -> tuple[np.ndarray, ...]:
+        """o(t_s) for every stage s: where each transition starts from (stage 0 holds o_0); a
+        function of the frozen fields alone, so worked out once per reference."""
         starts = [np.asarray(self.offsets_m[0], float)]
         for s in range(1, len(self.offsets_m)):
             target = np.asarray(self.offsets_m[s - 1], float)
             decay = math.exp(-(self.stage_times_s[s] - self.stage_times_s[s - 1]) / self.time_constant_s)
             starts.append(target + (starts[s - 1] - target) * decay)
-        return starts
+        return tuple(starts)
 
     def _offset(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """o(t), o'(t), o''(t) in the stage t falls in."""
@@ -144,7 +146,7 @@ class FormationChangeReference:
         if stage == 0:
             return target, np.zeros(3), np.zeros(3)
         tau = self.time_constant_s
-        gap = (self._start_offsets()[stage] - target) * math.exp(-(t - self.stage_times_s[stage]) / tau)
+        gap = (self._start_offsets[stage] - target) * math.exp(-(t - self.stage_times_s[stage]) / tau)
         return target + gap, -gap / tau, gap / tau**2
 
     @memoised

@@ -41,7 +41,8 @@ from .config import AIRCRAFT_ID_PATTERN, Config
 from .config_errors import ScenarioError
 
 DRAWS_PER_MESSAGE = 5
-"""drop-chain transition, loss, delay jitter, duplication, reordering: always drawn, all five."""
+"""drop-chain transition, loss, delay jitter, duplication, reordering: always drawn, all five (on
+a link with message faults; without, nothing is decided and nothing drawn)."""
 
 
 class IndependentDropConfig(Config):
@@ -139,8 +140,14 @@ class LinkFaults:
     step_s: float
     rng: np.random.Generator
     bad_state: bool = False
+    faulty: bool = field(init=False)
+
+    def __post_init__(self):
+        self.faulty = self.config.message_faults
 
     def delivery_steps(self, sent_step: int) -> list[int]:
+        if not self.faulty:  # nothing to decide, nothing drawn: the fault-free step j + 1
+            return [sent_step + 1]
         transition, loss, jitter, duplicate, reorder = self.rng.random(DRAWS_PER_MESSAGE)
         if self._lost(transition, loss):
             return []
