@@ -51,9 +51,9 @@ class ReportRejected(ValueError):
 
 
 def validate_report(report: BroadcastReport) -> BroadcastReport:
-    values = [report.stamp_s, *report.position_m, *report.velocity_mps, *report.correction.position_m,
-              *report.correction.velocity_mps, *report.correction.acceleration_mps2]
-    if not all(map(math.isfinite, values)):
+    vectors = (report.position_m, report.velocity_mps, report.correction.position_m, report.correction.velocity_mps,
+               report.correction.acceleration_mps2)
+    if not (math.isfinite(report.stamp_s) and all(map(math.isfinite, np.concatenate(vectors, axis=None).tolist()))):
         raise ReportRejected(f"report {report.seq} from {report.sender} has a non-finite field")
     speed = float(np.linalg.norm(report.velocity_mps))
     if speed > MAX_PLAUSIBLE_SPEED_MPS:

@@ -162,10 +162,25 @@ def broadcast_message(report: BroadcastReport, msg: Odometry | None = None, run_
 
 
 def report_from_broadcast(sender: str, seq: int, msg: codec.Odometry) -> BroadcastReport:
-    """`seq`: the sender's broadcast number (`carried_sequence`)."""
+    """`seq`: the sender's broadcast number (`carried_sequence`). The report's arrays are
+    read-only: the in-process runner hands one message to every out-neighbour, and they all get
+    the one report made of it (`_last_report`)."""
+    global _last_report
+    last_msg, report = _last_report
+    if msg is last_msg and report.sender == sender and report.seq == seq:
+        return report
     carried = np.array(msg.twist_covariance.flat[CORRECTION_SLOTS], float)
-    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), np.array(msg.position_m),
-                           _world_velocity(msg.orientation_xyzw, msg.linear_velocity_mps), Correction(carried[:3], carried[3:6], carried[6:]))
+    report = BroadcastReport(sender, seq, seconds_of(msg.header.stamp), np.array(msg.position_m),
+                             _world_velocity(msg.orientation_xyzw, msg.linear_velocity_mps), Correction(carried[:3], carried[3:6], carried[6:]))
+    for array in (carried, report.position_m, report.velocity_mps):
+        array.flags.writeable = False
+    _last_report = (msg, report)
+    return report
+
+
+_last_report: tuple = (None, None)
+"""(message, report) of the last `report_from_broadcast`: the message is an immutable codec tuple
+held here, so the same object is the same message."""
 
 
 def carried_token(msg: codec.Odometry) -> float:
