@@ -172,13 +172,16 @@ class PointMassPlant:
         return np.array([thrust_n - self.drag_n(state[0]), lift_n * math.cos(bank_rad), lift_n * math.sin(bank_rad)])
 
     def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
-        airspeed, gamma, yaw = state[0], state[1], state[2]
-        thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
+        # Python floats where numpy scalars were: the same IEEE operations, a third of the time. The
+        # airspeed stays a numpy scalar, so that a zero airspeed still divides to ±inf as before.
+        airspeed = state[0]
+        gamma, yaw = state[1:3].tolist()
+        thrust_minus_drag, lift_cos_bank, lift_sin_bank = np.asarray(command, float).tolist()
         cg, sg, cy, sy = math.cos(gamma), math.sin(gamma), math.cos(yaw), math.sin(yaw)  # each worked out once per stage
         if self.disturbance is no_disturbance:  # Bᵀ·0 is +0.0 on every axis: the same sums without building B
             d_along = d_up = d_side = 0.0
         else:
-            d_along, d_up, d_side = wind_axes_of(cg, sg, cy, sy).T @ self.disturbance(t)
+            d_along, d_up, d_side = (wind_axes_of(cg, sg, cy, sy).T @ self.disturbance(t)).tolist()
         m, g = self.mass_kg, GRAVITY_MPS2
         if self.drag_error_fraction:
             d_along = d_along - self.unmodelled_drag_mps2(airspeed)
