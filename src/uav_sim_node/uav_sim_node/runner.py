@@ -54,6 +54,7 @@ class InProcessSwarm:
                        for a in scenario.ids]
         self.by_id = {s.id: s for s in self.stacks}
         self.out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
+        self.killed_at_s = {a: scenario.faults.killed_at_s(a) for a in scenario.ids}
 
     @property
     def agents(self):
@@ -62,7 +63,7 @@ class InProcessSwarm:
     def alive(self, k: int) -> list[OnboardStack]:
         """The aircraft that take step k: all but those killed at or before t_k."""
         t = k * self.scenario.step_s
-        return [s for s in self.stacks if (killed := self.scenario.faults.killed_at_s(s.id)) is None or t < killed]
+        return [s for s in self.stacks if (killed := self.killed_at_s[s.id]) is None or t < killed]
 
     def step(self, k: int, hooks: Iterable[StepHook] = ()) -> None:
         """Step k. Without hooks nobody reads the step's messages: only the broadcasts are made."""
@@ -75,10 +76,10 @@ class InProcessSwarm:
         messages = self.clock_messages(k) if hooks else []
         broadcasts = []
         for stack in stacks:
-            broadcast = stack.act(k)  # each aircraft's messages as the distributed runner records them; its ack is in the ticks
+            broadcast = stack.act(k)
             if broadcast is not None:
                 broadcasts.append((stack.id, broadcast[1]))
-            if hooks:
+            if hooks:  # the aircraft's messages in the distributed runner's order; what its ack says is in the ticks
                 messages += ([] if broadcast is None else [broadcast]) + stack.records(k)
         for sender, data in broadcasts:
             msg = codec.decode_odometry(data)  # one reading for every receiver: the codec's tuples are immutable

@@ -66,7 +66,7 @@ def odometry_fields(aircraft_id: str, t_s: float, position_m, velocity_mps, roll
     no angular velocity, no pose covariance."""
     q = quaternion_from_euler(roll_rad, pitch_rad, yaw_rad)
     body_velocity = rotation_from_quaternion(*q).T @ np.asarray(velocity_mps, float)
-    return codec.Odometry(codec.Header(cdr_stamp(t_s), WORLD_FRAME), f"{aircraft_id}/base_link", tuple(float(v) for v in position_m),
+    return codec.Odometry(codec.Header(cdr_stamp(t_s), WORLD_FRAME), f"{aircraft_id}/base_link", tuple(np.asarray(position_m, float).tolist()),
                           q, tuple(body_velocity.tolist()), (0.0, 0.0, 0.0), twist_covariance=twist_covariance)
 
 
@@ -233,7 +233,7 @@ def broadcast_rejection(sender: str, msg: codec.Odometry, now_s: float, run_toke
 
 
 def command_fields(t_s: float, command) -> codec.Vector3Stamped:
-    return codec.Vector3Stamped(codec.Header(cdr_stamp(t_s), WORLD_FRAME), tuple(float(v) for v in command))
+    return codec.Vector3Stamped(codec.Header(cdr_stamp(t_s), WORLD_FRAME), tuple(np.asarray(command, float).tolist()))
 
 
 def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:
