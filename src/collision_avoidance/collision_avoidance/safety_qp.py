@@ -303,6 +303,7 @@ class SafetyFilter(VelocityFilter):
         self.max_rows = max_rows
         self._qp = VelocityQP(max_rows + 1)  # + the minimum-airspeed row
         self._relaxed = VelocityQP(max_rows + 1, slack_weight=RELAXATION_WEIGHT)
+        self._obstacle_terms: Optional[tuple] = None  # (obstacles, r̲, r̄, s, δ) of the last obstacle set
 
     def correct(self, position_m, desired_velocity_mps, neighbours: Spheres, obstacles: Spheres,
                 neighbour_shares=None) -> np.ndarray:
@@ -339,15 +340,24 @@ class SafetyFilter(VelocityFilter):
     def _barriers(self, position: np.ndarray, neighbours: Spheres, obstacles: Spheres, neighbour_shares):
         """h_k, ∇h_k, the share s_k and δ_k of every neighbour, then every obstacle."""
         centres_m = np.concatenate((neighbours.centres_m, obstacles.centres_m))
-        inner_m, outer_m = shells_of(self.own_radius_m, neighbours, obstacles, self.settings.margins,
-                                     self.settings.margins_of_obstacles)
+        pair_inner_m, pair_outer_m = self.settings.margins.shells(self.own_radius_m, neighbours.radii_m)
+        obstacle_inner_m, obstacle_outer_m, obstacle_shares, obstacle_deltas = self._obstacles(obstacles)
         if neighbour_shares is None:
             neighbour_shares = np.full(len(neighbours), self.settings.neighbour_share)
-        shares = np.concatenate((np.asarray(neighbour_shares, float).reshape(len(neighbours)), np.ones(len(obstacles))))
-        deltas = np.concatenate((np.full(len(neighbours), self.settings.delta),
-                                 np.full(len(obstacles), self.settings.delta_of_obstacles)))
-        h, gradients = pair_barriers(position, centres_m, inner_m, outer_m, deltas)
+        shares = np.concatenate((np.asarray(neighbour_shares, float).reshape(len(neighbours)), obstacle_shares))
+        deltas = np.concatenate((np.full(len(neighbours), self.settings.delta), obstacle_deltas))
+        h, gradients = pair_barriers(position, centres_m, np.concatenate((pair_inner_m, obstacle_inner_m)),
+                                     np.concatenate((pair_outer_m, obstacle_outer_m)), deltas)
         return h, gradients, shares, deltas
+
+    def _obstacles(self, obstacles: Spheres) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(r̲, r̄, s = 1, δ) of every obstacle: the same from step to step for the same obstacles
+        (a frozen set of spheres), so worked out once for them."""
+        if self._obstacle_terms is None or self._obstacle_terms[0] is not obstacles:
+            inner_m, outer_m = self.settings.margins_of_obstacles.shells(self.own_radius_m, obstacles.radii_m)
+            self._obstacle_terms = (obstacles, inner_m, outer_m, np.ones(len(obstacles)),
+                                    np.full(len(obstacles), self.settings.delta_of_obstacles))
+        return self._obstacle_terms[1:]
 
     def _total_potential(self, h: np.ndarray, deltas: np.ndarray) -> float:
         """ΣΦ_k from 1/(1 + Φ_k) = h_k + δ_k (+∞ if a body is within r̲, where h_k + δ_k = 0)."""
