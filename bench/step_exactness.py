@@ -7,9 +7,10 @@ random inputs, bit for bit (numbers) and verdict for verdict (validations).
 Issue 13 asks the cheaper step to keep every recorded float; these are the rewrites that change how
 a number or a verdict is computed (not merely how often): the point-mass derivative and RK4 step on
 Python floats, the FWNN basis sharing its membership offsets, the observer's weight law without
-np.outer, the finite checks of spheres and filter vectors, and report validation. Each runs in
-this tree and in SRC_ROOT's (imported under another name), on the same random draws, including
-non-finite and out-of-range values for the validations.
+np.outer and its step sharing sign(p̃) and |tanh p̃| between its two powers, the finite checks of
+spheres and filter vectors, and report validation. Each runs in this tree and in SRC_ROOT's
+(imported afresh), on the same random draws, including non-finite and out-of-range values for the
+validations.
 """
 from __future__ import annotations
 
@@ -80,6 +81,12 @@ def observer_cases(tree, rng, cases: int):
         basis, error = rng.random(network.weights.shape[0]), rng.normal(0.0, 1.0, 3)
         network.adapt(basis, error, 0.5, 0.01, 0.02)
         yield network.weights.tobytes()
+    gains = o.ObserverGains(2.0, 3.0, 0.7, 0.5, 0.01)
+    observer = o.FiniteTimeDisturbanceObserver(gains, o.FuzzyWaveletNetwork.on_grid([-60.0, -60.0, -20.0], [60.0, 60.0, 20.0]),
+                                               np.zeros(3), np.array([40.0, 0.0, 0.0]))
+    for _ in range(cases):
+        estimate = observer.step(rng.normal(0.0, 5.0, 3), rng.normal(0.0, 3.0, 3), 0.02)
+        yield b"".join(a.tobytes() for a in (estimate.position_m, estimate.velocity_mps, estimate.disturbance_mps2))
 
 
 def validation_cases(tree, rng, cases: int):
@@ -97,7 +104,7 @@ def validation_cases(tree, rng, cases: int):
         yield outcome(lambda: r.validate_report(report) is report)
 
 
-CHECKS = {"point_mass_derivative_and_step": plant_cases, "fwnn_basis_and_weight_law": observer_cases,
+CHECKS = {"point_mass_derivative_and_step": plant_cases, "fwnn_basis_weight_law_and_observer_step": observer_cases,
           "finite_checks_and_report_validation": validation_cases}
 
 

@@ -52,6 +52,7 @@ Errors, as the paper names them in Fig. 10 (one aircraft; the swarm figures sum 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,7 +62,13 @@ AXES = 3
 
 def tanh_power(x: np.ndarray, exponent: float) -> np.ndarray:
     """tanh^ξ(x) of eq. 19-20: sign(x)|tanh x|^ξ, element by element."""
-    return np.sign(x) * np.abs(np.tanh(x)) ** exponent
+    return tanh_powers(x, exponent)[0]
+
+
+def tanh_powers(x: np.ndarray, *exponents: float) -> tuple[np.ndarray, ...]:
+    """tanh^ξ(x) for each ξ of `exponents`, with sign(x) and |tanh x| worked out once."""
+    sign, magnitude = np.sign(x), np.abs(np.tanh(x))
+    return tuple(sign * magnitude ** exponent for exponent in exponents)
 
 
 def mexican_hat(z: np.ndarray) -> np.ndarray:
@@ -291,15 +298,15 @@ class _FiniteTimeObserver:
         """Advance by dt from the position measured at t_k and the known acceleration B u − E
         (m/s²) held over [t_k, t_k + dt]; returns the estimates at t_k + dt. A non-finite or
         misshapen argument raises ValueError and leaves the observer as it was."""
-        if not (np.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be positive and finite, got {dt}")
         position_error = self._position_m - _vector("position_m", position_m)
         known_acceleration = _vector("known_acceleration_mps2", known_acceleration_mps2)
         g = self.gains
-        error_signal = tanh_power(position_error, g.exponent)
+        error_signal, velocity_signal = tanh_powers(position_error, g.exponent, g.velocity_exponent)
         basis, estimate = self._basis_and_estimate()
         acceleration = (known_acceleration + estimate.disturbance_mps2
-                        - g.velocity_gain_mps2 * tanh_power(position_error, g.velocity_exponent))
+                        - g.velocity_gain_mps2 * velocity_signal)
         self._position_m = (self._position_m + dt * (self._velocity_mps - g.position_gain_mps * error_signal)
                             + 0.5 * dt * dt * acceleration)
         self._velocity_mps = self._velocity_mps + dt * acceleration

@@ -237,8 +237,18 @@ class SinusoidalDisturbanceConfig(Config):
         axis_phase = np.radians(np.asarray(self.axis_phase_deg, float))
         index_phase = index * math.radians(self.phase_per_index_deg)
 
+        recent: list[tuple[float, np.ndarray]] = []  # the last two (t, d(t)), read-only
+
         def disturbance(t: float) -> np.ndarray:
-            return amplitude * np.sin(frequency * t + index_phase + axis_phase)
+            """d(t), remembered for the last two times asked: RK4 asks twice at a step's midpoint,
+            and a step's end is mostly the next step's start."""
+            for time_s, value in recent:
+                if time_s == t:
+                    return value
+            value = amplitude * np.sin(frequency * t + index_phase + axis_phase)
+            value.flags.writeable = False
+            recent[:] = recent[-1:] + [(t, value)]
+            return value
 
         return disturbance
 
