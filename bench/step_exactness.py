@@ -6,11 +6,11 @@ random inputs, bit for bit (numbers) and verdict for verdict (validations).
 
 Issue 13 asks the cheaper step to keep every recorded float; these are the rewrites that change how
 a number or a verdict is computed (not merely how often): the point-mass derivative and RK4 step on
-Python floats, the FWNN basis sharing its membership offsets, the observer's weight law without
-np.outer and its step sharing sign(p̃) and |tanh p̃| between its two powers, the finite checks of
-spheres and filter vectors, and report validation. Each runs in this tree and in SRC_ROOT's
-(imported afresh), on the same random draws, including non-finite and out-of-range values for the
-validations.
+Python floats, the kinematic plant's limits by min/max, the FWNN basis sharing its membership
+offsets, the observer's weight law without np.outer and its step sharing sign(p̃) and |tanh p̃|
+between its two powers, the finite checks of spheres and filter vectors, and report validation.
+Each runs in this tree and in SRC_ROOT's (imported afresh), on the same random draws, including
+non-finite and out-of-range values for the limits and the validations.
 """
 from __future__ import annotations
 
@@ -69,6 +69,11 @@ def plant_cases(tree, rng, cases: int):
         yield outcome(lambda: plant.derivative(t, state, command))
         if k % 10 == 0:
             yield outcome(lambda: plant.step(state, command, t, 0.02))
+    kinematic = p.KinematicPlant(1.0, 2.0, 3.0, 0.5, p.KinematicPlantLimits(15.0, 45.0, 0.5, 5.0))
+    for _ in range(cases):
+        state = np.concatenate((rng.normal(0.0, 1e3, 3), rng.uniform(-7.0, 7.0, 1), rng.uniform(10.0, 50.0, 1), rng.normal(0.0, 4.0, 1)))
+        command = np.concatenate((awkward(rng, 1), rng.uniform(0.0, 60.0, 1), awkward(rng, 1) * 10.0))
+        yield outcome(lambda: kinematic.derivative(0.0, state, command))
 
 
 def observer_cases(tree, rng, cases: int):
@@ -104,7 +109,7 @@ def validation_cases(tree, rng, cases: int):
         yield outcome(lambda: r.validate_report(report) is report)
 
 
-CHECKS = {"point_mass_derivative_and_step": plant_cases, "fwnn_basis_weight_law_and_observer_step": observer_cases,
+CHECKS = {"point_mass_and_kinematic_plants": plant_cases, "fwnn_basis_weight_law_and_observer_step": observer_cases,
           "finite_checks_and_report_validation": validation_cases}
 
 

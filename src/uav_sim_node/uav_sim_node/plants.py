@@ -276,9 +276,10 @@ class KinematicPlant:
         lim = self.limits
         z, course, airspeed, climb_rate = state[2], state[3], state[4], state[5]
         course_cmd, airspeed_cmd, altitude_cmd = command
-        turn_rate = np.clip(wrap_angle(course_cmd - course) / self.tau_course_s, -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        # min(max()) on scalars: np.clip's value (NaN stays NaN), without its array machinery
+        turn_rate = min(max(wrap_angle(course_cmd - course) / self.tau_course_s, -lim.max_turn_rate_radps), lim.max_turn_rate_radps)
         airspeed_target = min(max(airspeed_cmd, lim.min_airspeed_mps), lim.max_airspeed_mps)
-        climb_target = np.clip((altitude_cmd - z) / self.tau_altitude_s, -lim.max_climb_rate_mps, lim.max_climb_rate_mps)
+        climb_target = min(max((altitude_cmd - z) / self.tau_altitude_s, -lim.max_climb_rate_mps), lim.max_climb_rate_mps)
         wind = self.wind(t)
         return np.array([
             airspeed * math.sin(course) + wind[0],
