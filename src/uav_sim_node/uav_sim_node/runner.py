@@ -7,6 +7,10 @@
         bytes the sender wrote, so what a neighbour sees is bit for bit what it would see over DDS
                                                          → hooks' `published(k, t_ns, messages)`
 
+Without hooks nobody reads a step's messages, so the runner makes the broadcasts alone
+(`OnboardStack.act`); with hooks every aircraft's messages are the aircraft process's bytes
+(`OnboardStack.records`), but for the ack, whose counts the ticks carry.
+
 Splitting the advance from the decisions changes nothing (no aircraft reads another's state
 within a step), and it gives a hook the truth at t_k before anyone acts on it: the observers'
 comparison and the property tests read the plants there; the recording hook writes the messages.
@@ -73,7 +77,8 @@ class InProcessSwarm:
             stack.advance(k)
         for hook in hooks:
             hook.advanced(k, self)
-        messages = self.clock_messages(k) if hooks else []
+        stamp = wire.cdr_stamp(k * self.scenario.step_s)
+        messages = self.clock_messages(k, stamp) if hooks else []
         broadcasts = []
         for stack in stacks:
             broadcast = stack.act(k)
@@ -85,16 +90,14 @@ class InProcessSwarm:
             msg = codec.decode_odometry(data)  # one reading for every receiver: the codec's tuples are immutable
             for receiver in self.out_neighbours[sender]:
                 self.by_id[receiver].on_broadcast(sender, msg)
-        if hooks:
-            stamp = wire.cdr_stamp(k * self.scenario.step_s)
-            for hook in hooks:
-                hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
+        for hook in hooks:
+            hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
 
-    def clock_messages(self, k: int) -> list[tuple[str, bytes]]:
-        """Tick k (the broadcasts every aircraft has sent before step k) and /clock at t_k."""
+    def clock_messages(self, k: int, stamp: codec.Time) -> list[tuple[str, bytes]]:
+        """Tick k (the broadcasts every aircraft has sent before step k) and /clock at t_k (`stamp`)."""
         sent_so_far = {s.id: s.agent.gate.counters.events for s in self.stacks}
         return [("/lockstep/tick", codec.encode_uint64_multi_array(codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, sent_so_far))))),
-                ("/clock", codec.encode_clock(wire.cdr_stamp(k * self.scenario.step_s)))]
+                ("/clock", codec.encode_clock(stamp))]
 
     def run(self, hooks: Iterable[StepHook] = (), progress: Optional[Callable[[float], None]] = None) -> float:
         """Steps 0..K; returns the wall time taken (s)."""
