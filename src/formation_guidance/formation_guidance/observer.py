@@ -52,6 +52,7 @@ Errors, as the paper names them in Fig. 10 (one aircraft; the swarm figures sum 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,7 +62,13 @@ AXES = 3
 
 def tanh_power(x: np.ndarray, exponent: float) -> np.ndarray:
     """tanh^ξ(x) of eq. 19-20: sign(x)|tanh x|^ξ, element by element."""
-    return np.sign(x) * np.abs(np.tanh(x)) ** exponent
+    return tanh_powers(x, exponent)[0]
+
+
+def tanh_powers(x: np.ndarray, *exponents: float) -> tuple[np.ndarray, ...]:
+    """tanh^ξ(x) for each ξ of `exponents`, with sign(x) and |tanh x| worked out once."""
+    sign, magnitude = np.sign(x), np.abs(np.tanh(x))
+    return tuple(sign * magnitude ** exponent for exponent in exponents)
 
 
 def mexican_hat(z: np.ndarray) -> np.ndarray:
@@ -107,7 +114,7 @@ class AdaptiveBasisNetwork:
               dt: float) -> None:
         """One Euler step of eq. 19, Ψ̂' = −υ ϑ(y) sᵀ − η ‖s‖ Ψ̂, with the basis values ϑ(y) and the
         error signal s = tanh^ξ₁(p̃)."""
-        rate = (-learning_rate * np.outer(basis, error_signal)
+        rate = (-learning_rate * (basis[:, None] * error_signal)  # ϑ sᵀ, as np.outer forms it, without its wrapper
                 - leakage * np.linalg.norm(error_signal) * self.weights)
         self.weights = self.weights + dt * rate
 
@@ -149,7 +156,12 @@ class FuzzyWaveletNetwork(AdaptiveBasisNetwork):
         Computed from log μ_i so that an input far from every centre still gets the nearest rules
         rather than 0/0.
         """
-        log_memberships = -np.sum(((inputs - self.centres) / self.widths) ** 2, axis=1)
+        return self._normalised_firing((inputs - self.centres) / self.widths)
+
+    @staticmethod
+    def _normalised_firing(scaled_inputs: np.ndarray) -> np.ndarray:
+        """μ̄_i from the inputs' offsets from the centres in widths, (y_j − b_ij)/σ_ij."""
+        log_memberships = -(scaled_inputs ** 2).sum(axis=1)
         strengths = np.exp(log_memberships - log_memberships.max())
         return strengths / strengths.sum()
 
@@ -158,7 +170,11 @@ class FuzzyWaveletNetwork(AdaptiveBasisNetwork):
         return mexican_hat((inputs - self.translations) / self.dilations)
 
     def basis(self, inputs: np.ndarray) -> np.ndarray:
-        return (self.firing_strengths(inputs)[:, None] * self.wavelets(inputs)).ravel()
+        scaled = (inputs - self.centres) / self.widths
+        # with the default wavelets (c = b, s = σ) their dilated inputs are these very offsets
+        shared = self.translations is self.centres and self.dilations is self.widths
+        wavelets = mexican_hat(scaled) if shared else self.wavelets(inputs)
+        return (self._normalised_firing(scaled)[:, None] * wavelets).ravel()
 
 
 class RadialBasisNetwork(AdaptiveBasisNetwork):
@@ -238,7 +254,7 @@ class ObserverErrors:
 
 def _vector(name: str, value) -> np.ndarray:
     vector = np.asarray(value, float)
-    if vector.shape != (AXES,) or not np.all(np.isfinite(vector)):
+    if vector.shape != (AXES,) or not np.isfinite(vector).all():
         raise ValueError(f"{name} must be 3 finite numbers, got {value!r}")
     return vector
 
@@ -269,7 +285,8 @@ class _FiniteTimeObserver:
         the next step all read them. The state's arrays are replaced, never changed in place, so
         the same arrays mean the same values."""
         state = (self._position_m, self._velocity_mps, self.network.weights)
-        if self._current is None or any(a is not b for a, b in zip(self._current[0], state)):
+        current = self._current
+        if current is None or current[0][0] is not state[0] or current[0][1] is not state[1] or current[0][2] is not state[2]:
             basis = self.network.basis(self._velocity_mps)
             values = (self._position_m.copy(), self._velocity_mps.copy(), self.network.weights.T @ basis)  # output(v̂), eq. 18
             for array in (basis, *values):
@@ -281,15 +298,15 @@ class _FiniteTimeObserver:
         """Advance by dt from the position measured at t_k and the known acceleration B u − E
         (m/s²) held over [t_k, t_k + dt]; returns the estimates at t_k + dt. A non-finite or
         misshapen argument raises ValueError and leaves the observer as it was."""
-        if not (np.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be positive and finite, got {dt}")
         position_error = self._position_m - _vector("position_m", position_m)
         known_acceleration = _vector("known_acceleration_mps2", known_acceleration_mps2)
         g = self.gains
-        error_signal = tanh_power(position_error, g.exponent)
+        error_signal, velocity_signal = tanh_powers(position_error, g.exponent, g.velocity_exponent)
         basis, estimate = self._basis_and_estimate()
         acceleration = (known_acceleration + estimate.disturbance_mps2
-                        - g.velocity_gain_mps2 * tanh_power(position_error, g.velocity_exponent))
+                        - g.velocity_gain_mps2 * velocity_signal)
         self._position_m = (self._position_m + dt * (self._velocity_mps - g.position_gain_mps * error_signal)
                             + 0.5 * dt * dt * acceleration)
         self._velocity_mps = self._velocity_mps + dt * acceleration

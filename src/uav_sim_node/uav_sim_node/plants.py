@@ -24,6 +24,9 @@ from collision_avoidance import AccelerationEnvelope
 from .frames import course_to_yaw, velocity_from_course, wrap_angle, yaw_to_course
 
 GRAVITY_MPS2 = 9.8  # paper 001, §4: g = 9.8 m/s²
+GRAVITY_VECTOR_MPS2 = np.array([0.0, 0.0, GRAVITY_MPS2])
+"""E_i of eq. (3), ENU (m/s²); read-only, shared by every step."""
+GRAVITY_VECTOR_MPS2.flags.writeable = False
 
 Disturbance = Callable[[float], np.ndarray]
 """Time → additive ENU acceleration disturbance d_i(t) (m/s²), paper 001 eq. (3)."""
@@ -63,6 +66,17 @@ class Plant(Protocol):
     def kinematics(self, state: np.ndarray) -> Kinematics: ...
 
     def command_for(self, state: np.ndarray, velocity_des: np.ndarray, accel_des: np.ndarray) -> np.ndarray: ...
+
+
+def wind_axes_of(cos_flight_path: float, sin_flight_path: float, cos_yaw: float, sin_yaw: float) -> np.ndarray:
+    """The wind axes as the columns of a 3×3 matrix (`PointMassPlant.input_matrix`), from the
+    cosines and sines of the flight-path angle γ and the ENU yaw ψ."""
+    cg, sg, cy, sy = cos_flight_path, sin_flight_path, cos_yaw, sin_yaw
+    return np.array((
+        cg * cy, -sg * cy, -sy,
+        cg * sy, -sg * sy, cy,
+        sg, cg, 0.0,
+    )).reshape(3, 3)  # built flat: the same C-ordered matrix in less time than from nested rows
 
 
 @dataclass(frozen=True)
@@ -132,20 +146,14 @@ class PointMassPlant:
     def input_matrix(self, flight_path_rad: float, yaw_rad: float) -> np.ndarray:
         """B_i of eq. (3) without the 1/m factor: columns are the wind axes (along the velocity,
         lift-up, and left: positive L sin φ turns counter-clockwise, increasing the ENU yaw ψ)."""
-        cg, sg = math.cos(flight_path_rad), math.sin(flight_path_rad)
-        cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-        return np.array([
-            [cg * cy, -sg * cy, -sy],
-            [cg * sy, -sg * sy, cy],
-            [sg, cg, 0.0],
-        ])
+        return wind_axes_of(math.cos(flight_path_rad), math.sin(flight_path_rad), math.cos(yaw_rad), math.sin(yaw_rad))
 
     def known_acceleration(self, state: np.ndarray, command: np.ndarray) -> np.ndarray:
         """B_i u_i − E_i of eq. (3) (m/s², ENU): what the input does, without the disturbance.
 
         Eq. (3) lists the drag in E_i as well as in u₁ = T − D; with u₁ = T − D (eq. 1's form,
         and the issue's) that would count it twice, so here E_i is gravity alone."""
-        return self.input_matrix(state[1], state[2]) @ np.asarray(command, float) / self.mass_kg - np.array([0.0, 0.0, GRAVITY_MPS2])
+        return self.input_matrix(state[1], state[2]) @ np.asarray(command, float) / self.mass_kg - GRAVITY_VECTOR_MPS2
 
     def acceleration(self, state: np.ndarray, command: np.ndarray, t: float) -> np.ndarray:
         """v' = B_i u_i − E_i + w, eq. (3): the ENU acceleration eq. (1) produces."""
@@ -164,22 +172,26 @@ class PointMassPlant:
         return np.array([thrust_n - self.drag_n(state[0]), lift_n * math.cos(bank_rad), lift_n * math.sin(bank_rad)])
 
     def derivative(self, t: float, state: np.ndarray, command: np.ndarray) -> np.ndarray:
-        airspeed, gamma, yaw = state[0], state[1], state[2]
-        thrust_minus_drag, lift_cos_bank, lift_sin_bank = command
+        # Python floats where numpy scalars were: the same IEEE operations, a third of the time. The
+        # airspeed stays a numpy scalar, so that a zero airspeed still divides to ±inf as before.
+        airspeed = state[0]
+        gamma, yaw = state[1:3].tolist()
+        thrust_minus_drag, lift_cos_bank, lift_sin_bank = np.asarray(command, float).tolist()
+        cg, sg, cy, sy = math.cos(gamma), math.sin(gamma), math.cos(yaw), math.sin(yaw)  # each worked out once per stage
         if self.disturbance is no_disturbance:  # Bᵀ·0 is +0.0 on every axis: the same sums without building B
             d_along = d_up = d_side = 0.0
         else:
-            d_along, d_up, d_side = self.input_matrix(gamma, yaw).T @ self.disturbance(t)
+            d_along, d_up, d_side = (wind_axes_of(cg, sg, cy, sy).T @ self.disturbance(t)).tolist()
         m, g = self.mass_kg, GRAVITY_MPS2
         if self.drag_error_fraction:
             d_along = d_along - self.unmodelled_drag_mps2(airspeed)
         return np.array([
-            thrust_minus_drag / m - g * math.sin(gamma) + d_along,
-            (lift_cos_bank - m * g * math.cos(gamma)) / (m * airspeed) + d_up / airspeed,
-            (lift_sin_bank / m + d_side) / (airspeed * math.cos(gamma)),
-            airspeed * math.cos(gamma) * math.cos(yaw),
-            airspeed * math.cos(gamma) * math.sin(yaw),
-            airspeed * math.sin(gamma),
+            thrust_minus_drag / m - g * sg + d_along,
+            (lift_cos_bank - m * g * cg) / (m * airspeed) + d_up / airspeed,
+            (lift_sin_bank / m + d_side) / (airspeed * cg),
+            airspeed * cg * cy,
+            airspeed * cg * sy,
+            airspeed * sg,
         ])
 
     def step(self, state, command, t, dt):
@@ -201,7 +213,7 @@ class PointMassPlant:
         airspeed, gamma, yaw = state[0], state[1], state[2]
         m, g = self.mass_kg, GRAVITY_MPS2
         wind_axes = self.input_matrix(gamma, yaw)  # orthonormal: inverse = transpose
-        u = m * wind_axes.T @ (np.asarray(accel_des, float) + np.array([0.0, 0.0, g]))
+        u = m * wind_axes.T @ (np.asarray(accel_des, float) + GRAVITY_VECTOR_MPS2)
         drag = self.drag_n(airspeed)
         u[0] = min(max(u[0], -drag), self.limits.max_thrust_n - drag)
         if airspeed < self.limits.min_airspeed_mps:
@@ -264,9 +276,10 @@ class KinematicPlant:
         lim = self.limits
         z, course, airspeed, climb_rate = state[2], state[3], state[4], state[5]
         course_cmd, airspeed_cmd, altitude_cmd = command
-        turn_rate = np.clip(wrap_angle(course_cmd - course) / self.tau_course_s, -lim.max_turn_rate_radps, lim.max_turn_rate_radps)
+        # min(max()) on scalars: np.clip's value (NaN stays NaN), without its array machinery
+        turn_rate = min(max(wrap_angle(course_cmd - course) / self.tau_course_s, -lim.max_turn_rate_radps), lim.max_turn_rate_radps)
         airspeed_target = min(max(airspeed_cmd, lim.min_airspeed_mps), lim.max_airspeed_mps)
-        climb_target = np.clip((altitude_cmd - z) / self.tau_altitude_s, -lim.max_climb_rate_mps, lim.max_climb_rate_mps)
+        climb_target = min(max((altitude_cmd - z) / self.tau_altitude_s, -lim.max_climb_rate_mps), lim.max_climb_rate_mps)
         wind = self.wind(t)
         return np.array([
             airspeed * math.sin(course) + wind[0],

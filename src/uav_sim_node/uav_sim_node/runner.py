@@ -7,6 +7,10 @@
         bytes the sender wrote, so what a neighbour sees is bit for bit what it would see over DDS
                                                          → hooks' `published(k, t_ns, messages)`
 
+Without hooks nobody reads a step's messages, so the runner makes the broadcasts alone
+(`OnboardStack.act`); with hooks every aircraft's messages are the aircraft process's bytes
+(`OnboardStack.records`), but for the ack, whose counts the ticks carry.
+
 Splitting the advance from the decisions changes nothing (no aircraft reads another's state
 within a step), and it gives a hook the truth at t_k before anyone acts on it: the observers'
 comparison and the property tests read the plants there; the recording hook writes the messages.
@@ -54,6 +58,7 @@ class InProcessSwarm:
                        for a in scenario.ids]
         self.by_id = {s.id: s for s in self.stacks}
         self.out_neighbours = {a: scenario.out_neighbours(a) for a in scenario.ids}
+        self.killed_at_s = {a: scenario.faults.killed_at_s(a) for a in scenario.ids}
 
     @property
     def agents(self):
@@ -62,9 +67,10 @@ class InProcessSwarm:
     def alive(self, k: int) -> list[OnboardStack]:
         """The aircraft that take step k: all but those killed at or before t_k."""
         t = k * self.scenario.step_s
-        return [s for s in self.stacks if (killed := self.scenario.faults.killed_at_s(s.id)) is None or t < killed]
+        return [s for s in self.stacks if (killed := self.killed_at_s[s.id]) is None or t < killed]
 
     def step(self, k: int, hooks: Iterable[StepHook] = ()) -> None:
+        """Step k. Without hooks nobody reads the step's messages: only the broadcasts are made."""
         hooks = tuple(hooks)
         stacks = self.alive(k)
         for stack in stacks:
@@ -72,24 +78,26 @@ class InProcessSwarm:
         for hook in hooks:
             hook.advanced(k, self)
         stamp = wire.cdr_stamp(k * self.scenario.step_s)
-        t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-        sent_so_far = {s.id: s.agent.gate.counters.events for s in self.stacks}
-        messages = [("/lockstep/tick", codec.encode_uint64_multi_array(codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, sent_so_far))))),
-                    ("/clock", codec.encode_clock(stamp))]
+        messages = self.clock_messages(k, stamp) if hooks else []
         broadcasts = []
         for stack in stacks:
-            for topic, data in stack.decide(k):
-                if topic.endswith("/ack"):
-                    continue  # the ticks carry what acks say
-                messages.append((topic, data))
-                if topic.endswith("/broadcast"):
-                    broadcasts.append((stack.id, data))
+            broadcast = stack.act(k)
+            if broadcast is not None:
+                broadcasts.append((stack.id, broadcast[1]))
+            if hooks:  # the aircraft's messages in the distributed runner's order; what its ack says is in the ticks
+                messages += ([] if broadcast is None else [broadcast]) + stack.records(k)
         for sender, data in broadcasts:
             msg = codec.decode_odometry(data)  # one reading for every receiver: the codec's tuples are immutable
             for receiver in self.out_neighbours[sender]:
                 self.by_id[receiver].on_broadcast(sender, msg)
         for hook in hooks:
-            hook.published(k, t_ns, messages)
+            hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
+
+    def clock_messages(self, k: int, stamp: codec.Time) -> list[tuple[str, bytes]]:
+        """Tick k (the broadcasts every aircraft has sent before step k) and /clock at t_k (`stamp`)."""
+        sent_so_far = {s.id: s.agent.gate.counters.events for s in self.stacks}
+        return [("/lockstep/tick", codec.encode_uint64_multi_array(codec.UInt64MultiArray(tuple(tick_data(k, self.scenario.ids, sent_so_far))))),
+                ("/clock", codec.encode_clock(stamp))]
 
     def run(self, hooks: Iterable[StepHook] = (), progress: Optional[Callable[[float], None]] = None) -> float:
         """Steps 0..K; returns the wall time taken (s)."""

@@ -66,7 +66,7 @@ def odometry_fields(aircraft_id: str, t_s: float, position_m, velocity_mps, roll
     no angular velocity, no pose covariance."""
     q = quaternion_from_euler(roll_rad, pitch_rad, yaw_rad)
     body_velocity = rotation_from_quaternion(*q).T @ np.asarray(velocity_mps, float)
-    return codec.Odometry(codec.Header(cdr_stamp(t_s), WORLD_FRAME), f"{aircraft_id}/base_link", tuple(float(v) for v in position_m),
+    return codec.Odometry(codec.Header(cdr_stamp(t_s), WORLD_FRAME), f"{aircraft_id}/base_link", tuple(np.asarray(position_m, float).tolist()),
                           q, tuple(body_velocity.tolist()), (0.0, 0.0, 0.0), twist_covariance=twist_covariance)
 
 
@@ -162,10 +162,25 @@ def broadcast_message(report: BroadcastReport, msg: Odometry | None = None, run_
 
 
 def report_from_broadcast(sender: str, seq: int, msg: codec.Odometry) -> BroadcastReport:
-    """`seq`: the sender's broadcast number (`carried_sequence`)."""
+    """`seq`: the sender's broadcast number (`carried_sequence`). The report's arrays are
+    read-only: the in-process runner hands one message to every out-neighbour, and they all get
+    the one report made of it (`_last_report`)."""
+    global _last_report
+    last_msg, report = _last_report
+    if msg is last_msg and report.sender == sender and report.seq == seq:
+        return report
     carried = np.array(msg.twist_covariance.flat[CORRECTION_SLOTS], float)
-    return BroadcastReport(sender, seq, seconds_of(msg.header.stamp), np.array(msg.position_m),
-                           _world_velocity(msg.orientation_xyzw, msg.linear_velocity_mps), Correction(carried[:3], carried[3:6], carried[6:]))
+    report = BroadcastReport(sender, seq, seconds_of(msg.header.stamp), np.array(msg.position_m),
+                             _world_velocity(msg.orientation_xyzw, msg.linear_velocity_mps), Correction(carried[:3], carried[3:6], carried[6:]))
+    for array in (carried, report.position_m, report.velocity_mps):
+        array.flags.writeable = False
+    _last_report = (msg, report)
+    return report
+
+
+_last_report: tuple = (None, None)
+"""(message, report) of the last `report_from_broadcast`: the message is an immutable codec tuple
+held here, so the same object is the same message."""
 
 
 def carried_token(msg: codec.Odometry) -> float:
@@ -218,7 +233,7 @@ def broadcast_rejection(sender: str, msg: codec.Odometry, now_s: float, run_toke
 
 
 def command_fields(t_s: float, command) -> codec.Vector3Stamped:
-    return codec.Vector3Stamped(codec.Header(cdr_stamp(t_s), WORLD_FRAME), tuple(float(v) for v in command))
+    return codec.Vector3Stamped(codec.Header(cdr_stamp(t_s), WORLD_FRAME), tuple(np.asarray(command, float).tolist()))
 
 
 def command_message(t_s: float, command, msg: Vector3Stamped | None = None) -> Vector3Stamped:
