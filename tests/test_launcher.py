@@ -42,6 +42,17 @@ def test_invalid_scenario_starts_nothing(tmp_path, processes, dds_env):
     assert not out.exists(), "no run directory may be created for an invalid scenario"
 
 
+@pytest.mark.parametrize(("mode", "fits"), [("lockstep", 118), ("realtime", 119)])
+def test_a_swarm_beyond_one_domains_participants_starts_nothing(tmp_path, processes, dds_env, mode, fits):
+    """120 DDS participants per domain and host (ROS 2's port mapping): the aircraft plus the
+    recorder (and in lockstep the clock) must fit, or the launcher refuses before it starts anything."""
+    out = tmp_path / "runs"
+    result = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--mode", mode, "--aircraft", str(fits + 1))
+    assert result.returncode == 2, result.stderr
+    assert "at most 120" in result.stderr and f"fly at most {fits} aircraft" in result.stderr, result.stderr
+    assert not out.exists()
+
+
 def test_validate_command_exit_codes(tmp_path):
     ok = subprocess.run([BIN / "uavswarm", "validate", DEFAULT_SCENARIO], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
