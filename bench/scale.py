@@ -3,7 +3,8 @@ launcher's Fast DDS Discovery Server (`swarm.sh --discovery simple|server`).
 
     .venv/bin/python bench/scale.py [--quick] [--point DISCOVERY:N@RATE ...] [--out bench/results/scale.json]
 
-Points (default): N = 16, 32, 64 at 50 Hz and N = 128 at 10 Hz, each with both discovery modes,
+Points (default): N = 16, 32, 64 at 50 Hz and N = 128 at 10 Hz, each with both discovery modes
+(128: beyond one domain's 120 participants, which the launcher refuses), N = 119 at 10 Hz with the server,
 on the default scenario (ring graph, two in-neighbours each), 20 s simulated (--quick: 5 s).
 `--point server:64@50` measures one point; each point's result replaces the one of the same key in
 the output file, so the points can be measured one at a time (the big ones hog both cores: run
@@ -38,7 +39,7 @@ from mcap.reader import make_reader
 from lockstep import REPO, host_stalls, realtime_point
 
 DEFAULT_POINTS = ("simple:16@50", "server:16@50", "simple:32@50", "server:32@50", "simple:64@50", "server:64@50",
-                  "simple:128@10", "server:128@10")
+                  "simple:128@10", "server:128@10", "server:119@10")
 START_DELAY_S = 0.5
 """The recorder's lead between every aircraft being ready and the start it announces
 (uav_sim_node.nodes.recorder.START_DELAY_S; not imported, which would load rclpy here)."""
