@@ -8,6 +8,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import time
 
 import pytest
@@ -122,6 +123,41 @@ def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, pro
     assert abs(stats["wall_time_s"] - duration_s) <= latest + DELIVERY_ALLOWANCE_S, (stats["wall_time_s"], latest)
     assert stats["delivery_ratio"] == 1.0
     assert "misses" in result.stdout
+
+
+HUNG_AFTER_COMPLETING = r"""
+import runpy, sys, time
+from contextlib import nullcontext
+import rclpy.node
+from uav_sim_node.nodes import runtime
+runtime.teardown_watchdog = lambda session: nullcontext()  # a hang beyond the watchdog's reach
+rclpy.node.Node.destroy_node = lambda self: time.sleep(120)
+sys.argv = ["uav_sim_node.nodes.aircraft", *sys.argv[1:]]
+runpy.run_module("uav_sim_node.nodes.aircraft", run_name="__main__", alter_sys=True)
+"""
+
+
+def test_a_process_that_hangs_after_completing_its_run_does_not_fail_it(tmp_path, processes, dds_env):
+    """uav2 completes its run, logs so, then hangs in its teardown for good: the launcher stops it
+    after the settle time, says why, and the run succeeds with everything recorded."""
+    hanging = tmp_path / "hung_after_completing.py"
+    hanging.write_text(HUNG_AFTER_COMPLETING)
+    wrapper = tmp_path / "python"
+    wrapper.write_text(f"""#!/bin/bash
+case " $* " in
+  *" -m uav_sim_node.nodes.aircraft "*" --id uav2 "*) shift 2; exec "{sys.executable}" "{hanging}" "$@" ;;
+esac
+exec "{sys.executable}" "$@"
+""")
+    wrapper.chmod(0o755)
+    out = tmp_path / "runs"
+    result = run_swarm(processes, dict(dds_env, UAVSWARM_PYTHON=str(wrapper)), out, "--scenario", DEFAULT_SCENARIO,
+                       "--duration", "2", "--settle", "2")
+    assert result.returncode == 0, result.stderr
+    assert re.search(r"uav2 \(pid \d+\) had completed its run but hung in its teardown: killed", result.stderr), result.stderr
+    stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", only_run_dir(out), "--json"], check=True,
+                                      capture_output=True, text=True).stdout)
+    assert all(a["states"] == stats["steps"] + 1 for a in stats["aircraft"].values()), stats
 
 
 def test_a_process_that_exits_with_an_error_is_named_with_its_status(tmp_path, processes, dds_env):

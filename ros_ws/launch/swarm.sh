@@ -216,6 +216,14 @@ declare -A role_of=()  # pid -> recorder, clock, planner or the aircraft id, for
 progress=()
 [ -t 2 ] && progress=(--progress)
 
+# Whether the process logged that its run completed (uav_sim_node.nodes.runtime.COMPLETED_LINE):
+# everything it produced is written and acknowledged before that line, so a process that hangs
+# after it, in rclpy's teardown (seen on loaded machines: in native code, beyond the process's own
+# watchdog), has not spoiled the run; it is stopped like any other.
+completed_run() {
+  grep -q "run completed; tearing down" "$run_dir/logs/${role_of[$1]}.log" 2>/dev/null
+}
+
 stop_all() {
   local pid alive waited
   for pid in "${pids[@]}" "${viewer_pids[@]}"; do kill -INT "$pid" 2>/dev/null; done
@@ -227,7 +235,11 @@ stop_all() {
   done
   for pid in "${pids[@]}"; do
     if kill -KILL "$pid" 2>/dev/null; then
-      echo "swarm.sh: ${role_of[$pid]} (pid $pid) did not stop within $grace s of SIGINT: killed" | tee -a "$run_dir/logs/launcher.log" >&2
+      if completed_run "$pid"; then
+        echo "swarm.sh: ${role_of[$pid]} (pid $pid) had completed its run but hung in its teardown: killed" | tee -a "$run_dir/logs/launcher.log" >&2
+      else
+        echo "swarm.sh: ${role_of[$pid]} (pid $pid) did not stop within $grace s of SIGINT: killed" | tee -a "$run_dir/logs/launcher.log" >&2
+      fi
     fi
   done
   for pid in "${viewer_pids[@]}"; do kill -KILL "$pid" 2>/dev/null; done
@@ -324,7 +336,7 @@ done
 
 failed=0 left_running=0 infrastructure_failed=0 viewer_failed=0
 for pid in "${viewer_pids[@]}"; do kill -0 "$pid" 2>/dev/null || { wait "$pid" || viewer_failed=1; }; done
-for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left_running=$((left_running + 1)); done
+for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && ! completed_run "$pid" && left_running=$((left_running + 1)); done
 for pid in "${pids[@]}"; do
   if ! kill -0 "$pid" 2>/dev/null; then
     wait "$pid"; rc=$?
