@@ -163,9 +163,11 @@ exec "{sys.executable}" "$@"
 def test_a_process_that_exits_with_an_error_is_named_with_its_status(tmp_path, processes, dds_env):
     """Every aircraft is given an id outside the roster (a ROS parameter the clock and the recorder
     do not declare): each exits 2 (invalid input) at once, the launcher names each one with its
-    status, stops the waiting clock and recorder, and exits 1."""
+    status, stops the waiting clock and recorder, and exits 1. The settle time is the launcher's
+    default (10 s): the processes start staggered on two cores (about 1.3 s of CPU each to import),
+    and a shorter one once stopped the last two aircraft before they had got as far as exiting."""
     out = tmp_path / "runs"
-    result = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "1", "--settle", "1",
+    result = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--duration", "1",
                        "--ros-args", "-p", "id:=uav99", "--")
     assert result.returncode == 1, result.stderr
     for aircraft in ("uav1", "uav2", "uav3", "uav4"):
