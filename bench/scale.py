@@ -11,7 +11,8 @@ the output file, so the points can be measured one at a time (the big ones hog b
 each under `flock /tmp/uavswarm-measure.lock`, a few minutes apiece).
 
 Per point: start-up time (from launching swarm.sh to the moment every aircraft was ready, which
-is the recorder's start stamp less its fixed START_DELAY_S lead); the real-time measures of
+is the recorder's start stamp less its fixed START_DELAY_S lead), with how far apart the launcher
+started the aircraft processes (`stagger_s`: its `--stagger`, from UAVSWARM_STAGGER_S; default 0); the real-time measures of
 bench/lockstep.py (`realtime_point`: CPU load of the aircraft and recorder as a share of the
 machine, neighbour delivery ratio, deadline misses, lateness, and the CPU per aircraft-step of the
 aircraft processes and of the recorder with the N that CPU allows at the point's rate on this
@@ -67,6 +68,13 @@ def start_epoch_s(run_dir: Path) -> float:
     raise RuntimeError(f"{run_dir}: no /swarm/start in the recording")
 
 
+def stagger_s(run_dir: Path) -> float | None:
+    """How far apart the launcher started the aircraft processes (its --stagger)."""
+    log = run_dir / "logs" / "launcher.log"
+    found = re.search(r"aircraft \(domain \d+\), started ([0-9.]+) s apart", log.read_text()) if log.exists() else None
+    return float(found.group(1)) if found else None
+
+
 def server_cpu_s(run_dir: Path) -> float | None:
     found = re.search(r"^discovery server \(pid \d+\) cpu_s=([0-9.]+)$", (run_dir / "logs" / "launcher.log").read_text(), re.M)
     return float(found.group(1)) if found else None
@@ -81,7 +89,7 @@ def failure_facts(run_dir: Path, launched: float) -> dict:
     """What a failed run still tells: whether every aircraft got the start (and when), how many
     gave up discovering their peers or finished their steps, how each process's log ended."""
     logs = {log.stem: log.read_text() for log in (run_dir / "logs").glob("uav*.log")}
-    facts = {"aircraft_gave_up_discovery": sum("peers not discovered" in text for text in logs.values()),
+    facts = {"stagger_s": stagger_s(run_dir), "aircraft_gave_up_discovery": sum("peers not discovered" in text for text in logs.values()),
              "aircraft_finished": sum("finished:" in text for text in logs.values()),
              "process_logs_ended": last_log_lines(run_dir)}
     try:
@@ -112,7 +120,7 @@ def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: 
     server_cpu = server_cpu_s(run_dir)
     point.update(started=True, failed=False, startup_s=start_epoch_s(run_dir) - START_DELAY_S - launched,
                  deadline_miss_share=point["deadline_misses_total"] / (n * steps),
-                 discovery_server_cpu_s=server_cpu,
+                 stagger_s=stagger_s(run_dir), discovery_server_cpu_s=server_cpu,
                  discovery_server_load_share_of_machine=None if server_cpu is None else server_cpu / point["wall_time_s"] / (os.cpu_count() or 1))
     return point
 
@@ -123,7 +131,7 @@ def describe(p: dict) -> str:
         started = f"started after {p['startup_s']:.1f} s" if p.get("started") else "did not start"
         return (f"{head} failed: {started}, {p.get('aircraft_gave_up_discovery')} aircraft gave up discovery, "
                 f"{p.get('aircraft_finished')} finished; {' / '.join(p['launcher_said'])}")
-    return (f"{head} start-up {p['startup_s']:5.1f} s, load {100 * p['cpu_load_share_of_machine']:5.1f} %, "
+    return (f"{head} start-up {p['startup_s']:5.1f} s ({p['stagger_s']:g} s apart), load {100 * p['cpu_load_share_of_machine']:5.1f} %, "
             f"RTF {p['real_time_factor']:.3f}, misses {100 * p['deadline_miss_share']:.2f} %, "
             f"delivery {100 * p['delivery_ratio']:.2f} %, lateness p99 {p['lateness_p99_ms_worst']:.0f} ms, "
             f"CPU {p['aircraft_cpu_ms_per_aircraft_step']:.2f} + {p['recorder_cpu_ms_per_aircraft_step']:.2f} ms per aircraft-step "

@@ -54,6 +54,14 @@ def test_a_swarm_beyond_one_domains_participants_starts_nothing(tmp_path, proces
     assert not out.exists()
 
 
+@pytest.mark.parametrize("stagger", ["soon", "-1", "0.5.1"])
+def test_a_stagger_that_is_no_duration_starts_nothing(tmp_path, processes, dds_env, stagger):
+    out = tmp_path / "runs"
+    result = run_swarm(processes, dds_env, out, "--scenario", DEFAULT_SCENARIO, "--stagger", stagger)
+    assert result.returncode == 2 and f"--stagger '{stagger}': expected a duration in seconds" in result.stderr, result.stderr
+    assert not out.exists()
+
+
 def test_validate_command_exit_codes(tmp_path):
     ok = subprocess.run([BIN / "uavswarm", "validate", DEFAULT_SCENARIO], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
@@ -91,6 +99,54 @@ def test_ctrl_c_stops_every_process_and_leaves_a_readable_recording(tmp_path, pr
         states = sum(1 for c, _t, _raw in reader.messages() if c.topic == "/uav1/state")
     assert states > 10, "the recording keeps what was recorded before the interrupt"
     assert "recording:" in stdout
+
+
+def process_start_s(pid: int) -> float:
+    """When `pid` started, in seconds since boot (/proc/PID/stat field 22, clock ticks)."""
+    fields = open(f"/proc/{pid}/stat").read().rsplit(")", 1)[1].split()
+    return int(fields[19]) / os.sysconf("SC_CLK_TCK")
+
+
+def aircraft_start_times(launcher_pid: int, seen: dict) -> None:
+    """Add the start time of every aircraft process below the launcher not seen yet, by id."""
+    for pid in descendants(launcher_pid):
+        if node_role(pid) == "aircraft" and pid not in seen:
+            try:
+                seen[pid] = process_start_s(pid)
+            except OSError:
+                pass
+
+
+def test_stagger_starts_the_aircraft_that_far_apart_and_ctrl_c_during_it_starts_no_more(tmp_path, processes, dds_env):
+    """--stagger S: aircraft process k+1 starts S after aircraft k (kernel start times, 10 ms
+    ticks), and the run completes; a Ctrl-C while they are being started leaves the rest unstarted."""
+    stagger_s = 1.5
+    out = tmp_path / "runs"
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--aircraft", "3", "--duration", "2",
+                                "--stagger", str(stagger_s), "--out", out], env=dds_env, stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    seen: dict[int, float] = {}
+    while launcher.poll() is None:
+        aircraft_start_times(launcher.pid, seen)
+        time.sleep(0.05)
+    assert launcher.returncode == 0, launcher.stderr.read()
+    starts = sorted(seen.values())
+    assert len(starts) == 3, seen
+    assert all(later - earlier >= stagger_s - 0.02 for earlier, later in zip(starts, starts[1:])), starts
+    assert "uav3" in launcher.stdout.read()
+
+    interrupted = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--aircraft", "4", "--duration", "600",
+                                   "--stagger", "4", "--out", tmp_path / "interrupted"], env=dds_env,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen.clear()
+    deadline = time.monotonic() + 60
+    while not seen and time.monotonic() < deadline:
+        aircraft_start_times(interrupted.pid, seen)
+        time.sleep(0.05)
+    os.kill(interrupted.pid, signal.SIGINT)
+    _, stderr = interrupted.communicate(timeout=60)
+    assert interrupted.returncode == 130, stderr
+    assert len(seen) == 1, f"aircraft started after the Ctrl-C: {seen}"
 
 
 def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, processes, dds_env):
@@ -138,8 +194,9 @@ runpy.run_module("uav_sim_node.nodes.aircraft", run_name="__main__", alter_sys=T
 
 
 def test_a_process_that_hangs_after_completing_its_run_does_not_fail_it(tmp_path, processes, dds_env):
-    """uav2 completes its run, logs so, then hangs in its teardown for good: the launcher stops it
-    after the settle time, says why, and the run succeeds with everything recorded."""
+    """uav2 completes its run, says so, then hangs in its teardown for good: the launcher stops it
+    after the settle time, says why, and the run succeeds with everything recorded; also with the
+    ROS log level at warn, which silences the processes' info lines."""
     hanging = tmp_path / "hung_after_completing.py"
     hanging.write_text(HUNG_AFTER_COMPLETING)
     wrapper = tmp_path / "python"
@@ -152,7 +209,7 @@ exec "{sys.executable}" "$@"
     wrapper.chmod(0o755)
     out = tmp_path / "runs"
     result = run_swarm(processes, dict(dds_env, UAVSWARM_PYTHON=str(wrapper)), out, "--scenario", DEFAULT_SCENARIO,
-                       "--duration", "2", "--settle", "2")
+                       "--duration", "2", "--settle", "2", "--ros-args", "--log-level", "warn", "--")
     assert result.returncode == 0, result.stderr
     assert re.search(r"uav2 \(pid \d+\) had completed its run but hung in its teardown: killed", result.stderr), result.stderr
     stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", only_run_dir(out), "--json"], check=True,

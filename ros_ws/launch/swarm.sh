@@ -6,7 +6,7 @@
 #                          [--duration S] [--trigger periodic|static|dynamic]
 #                          [--avoidance apf_cbf|apf|cone_cbf|apffcm|standard_apf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
-#                          [--foreign refuse|warn] [--probe S] [--settle S] [--faults KEY=VALUE,...]
+#                          [--foreign refuse|warn] [--probe S] [--settle S] [--stagger S] [--faults KEY=VALUE,...]
 #                          [--foxglove [PORT]] [--foxglove-host HOST] [--discovery simple|server]
 #                          [--discovery-port PORT] [--discovery-host HOST] [--ros-args ARGS... [--]]
 #
@@ -37,6 +37,9 @@
 # listens, and points every process at it (ROS_DISCOVERY_SERVER); the recorder, the clock, the live
 # view, the fault injector and the preflight probe are super-clients (ROS_SUPER_CLIENT), which see
 # every topic. The server is stopped with the run. Use it from about 32 aircraft (README, Large swarms).
+# --stagger S (or $UAVSWARM_STAGGER_S; default 0) starts the aircraft processes S seconds apart, so
+# that a large swarm does not import and join all at once on a few cores; the discovery timeouts
+# grow by the spread (README, Large swarms: what it changed at 96 aircraft).
 set -u
 set -m  # own process groups: children keep SIGINT (non-interactive bash ignores it in background jobs)
 
@@ -47,9 +50,10 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
 namespace="" ros_args=() foreign=refuse probe_s=${UAVSWARM_PROBE_S:-3} settle_s=${UAVSWARM_SETTLE_S:-10}
+stagger_s=${UAVSWARM_STAGGER_S:-0}
 foxglove_port="" foxglove_host=127.0.0.1
 discovery=${UAVSWARM_DISCOVERY:-simple} discovery_port="" discovery_host=127.0.0.1
-usage() { sed -n '2,39p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,42p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -68,6 +72,7 @@ while [ $# -gt 0 ]; do
     --foreign) foreign=${2:-}; shift 2 ;;
     --probe) probe_s=${2:-}; shift 2 ;;
     --settle) settle_s=${2:-}; shift 2 ;;
+    --stagger) stagger_s=${2:-}; shift 2 ;;
     --foxglove) foxglove_port=8765; shift
                 case "${1:-}" in [0-9]*) foxglove_port=$1; shift ;; esac ;;
     --foxglove-host) foxglove_host=${2:-}; shift 2 ;;
@@ -91,6 +96,7 @@ case "$discovery_port" in ''|[1-9]|[1-9][0-9]|[1-9][0-9][0-9]|[1-9][0-9][0-9][0-
   *) echo "swarm.sh: --discovery-port '$discovery_port': expected a UDP port number" >&2; exit 2 ;; esac
 [ -n "$discovery_port" ] && [ "$discovery" != server ] && { echo "swarm.sh: --discovery-port needs --discovery server" >&2; exit 2; }
 case "$probe_s" in ''|*[!0-9.]*|*.*.*) echo "swarm.sh: --probe '$probe_s': expected a duration in seconds" >&2; exit 2 ;; esac
+case "$stagger_s" in ''|*[!0-9.]*|*.*.*|.) echo "swarm.sh: --stagger '$stagger_s': expected a duration in seconds" >&2; exit 2 ;; esac
 case "$namespace" in ''|/*) namespace=${namespace%/} ;; *) echo "swarm.sh: --namespace '$namespace': expected an absolute ROS namespace (/name)" >&2; exit 2 ;; esac
 for option in "grace:$grace" "timeout:${timeout:-0}" "settle:$settle_s"; do
   case "${option#*:}" in ''|*[!0-9]*) echo "swarm.sh: --${option%%:*} '${option#*:}': expected a whole number of seconds" >&2; exit 2 ;; esac
@@ -208,15 +214,15 @@ common=(--scenario "$scenario" "${overrides[@]}")
 # ROS arguments: the launcher's own (namespaces, sim time) first, the user's after them, so theirs win.
 # Every process waits for its peers (and an aircraft for the start) this long: 60 s, or 2 s per
 # aircraft from 31 on, since the N processes start on shared cores and each needs about 1.3 s of
-# CPU to import its modules here; the first one up waits for the last.
-discovery_timeout_s=$(( ${#ids[@]} > 30 ? 2 * ${#ids[@]} : 60 )).0
+# CPU to import its modules here; the first one up waits for the last, started N·stagger later.
+discovery_timeout_s=$(awk -v n="${#ids[@]}" -v s="$stagger_s" 'BEGIN { printf "%.1f", (n > 30 ? 2 * n : 60) + n * s }')
 swarm_ros=(--ros-args -r "__ns:=${namespace:-/}" -p "discovery_timeout_s:=$discovery_timeout_s")
 pids=() aircraft_pids=() aircraft_pid_args=() killed_pids=() viewer_pids=()
 declare -A role_of=()  # pid -> recorder, clock, planner or the aircraft id, for the failure report
 progress=()
 [ -t 2 ] && progress=(--progress)
 
-# Whether the process logged that its run completed (uav_sim_node.nodes.runtime.COMPLETED_LINE):
+# Whether the process said on stderr that its run completed (uav_sim_node.nodes.runtime.COMPLETED_LINE, at any log level):
 # everything it produced is written and acknowledged before that line, so a process that hangs
 # after it, in rclpy's teardown (seen on loaded machines: in native code, beyond the process's own
 # watchdog), has not spoiled the run; it is stopped like any other.
@@ -298,6 +304,7 @@ if [ "$mode" = lockstep ]; then
   pids+=($!) role_of[$!]=clock
 fi
 for id in "${ids[@]}"; do
+  [ $interrupted -eq 0 ] || break  # Ctrl-C while the aircraft are being started (--stagger): start no more
   own_ros=(--ros-args -r "__ns:=$namespace/$id" -p "run_token:=$run_token" -p "discovery_timeout_s:=$discovery_timeout_s")
   [ "$mode" = lockstep ] && own_ros+=(-p use_sim_time:=true)
   [ $secured -eq 1 ] && own_ros+=(--enclave "$namespace/$id")
@@ -305,8 +312,9 @@ for id in "${ids[@]}"; do
   pids+=($!) aircraft_pids+=($!) role_of[$!]=$id
   aircraft_pid_args+=(--pid "$id=$!")
   case " ${killed_ids[*]} " in *" $id "*) killed_pids+=($!) ;; esac
+  [ "$stagger_s" = 0 ] || [ "$id" = "${ids[-1]}" ] || sleep "$stagger_s"
 done
-echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), pids ${pids[*]}" >"$run_dir/logs/launcher.log"
+echo "$mode run of ${#ids[@]} aircraft (domain $ROS_DOMAIN_ID), started $stagger_s s apart, pids ${pids[*]}" >"$run_dir/logs/launcher.log"
 [ -n "$discovery_pid" ] && echo "discovery server pid $discovery_pid on $ROS_DISCOVERY_SERVER" >>"$run_dir/logs/launcher.log"
 # The fault injector is not waited for: it ends when its last signal is sent, which is no end of the run.
 injector_pid=""

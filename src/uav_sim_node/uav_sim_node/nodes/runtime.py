@@ -31,7 +31,9 @@ POLL_S = 0.05
 EXIT_OK, EXIT_FAILED, EXIT_INVALID, EXIT_INTERRUPTED = 0, 1, 2, 130
 TEARDOWN_TIMEOUT_S = 3.0
 COMPLETED_LINE = "run completed; tearing down"
-"""What a node process logs once its run has succeeded, before rclpy's teardown (ros_ws/launch/swarm.sh reads it)."""
+"""What a node process writes to stderr once its run has succeeded, before rclpy's teardown
+(ros_ws/launch/swarm.sh reads it). Not through the ROS logger: under `--log-level warn` that
+would drop it, and a process that hung after completing would fail the run."""
 
 
 class Interrupted(Exception):
@@ -211,9 +213,9 @@ def node_main(name: str, argv: Optional[list[str]], add_arguments: Callable, run
     the node, load the scenario from its parameters, `run(session, args, scenario)`.
 
     Exit status: what `run` returns (0), 1 on a TimeoutError it raises, 2 on an invalid scenario,
-    130 on SIGINT/SIGTERM. A run that succeeded says so in the log (COMPLETED_LINE) before the
+    130 on SIGINT/SIGTERM. A run that succeeded says so on stderr (COMPLETED_LINE) before the
     teardown: everything it produced is written and acknowledged by then, so the launcher does
-    not fail a run for a process that hangs after it (see `teardown_watchdog`)."""
+    not fail a run for a process that hangs after it (see `teardown_watchdog`), whatever the log level."""
     import argparse
     import sys
 
@@ -225,7 +227,7 @@ def node_main(name: str, argv: Optional[list[str]], add_arguments: Callable, run
     with node_session(name, argv, namespace_of(args, argv)) as session:
         session.exit_status = _run_node(session, args, run)
         if session.exit_status == EXIT_OK:
-            session.logger.info(COMPLETED_LINE)
+            print(f"[{session.node.get_fully_qualified_name()}]: {COMPLETED_LINE}", file=sys.stderr, flush=True)
     return session.exit_status
 
 
