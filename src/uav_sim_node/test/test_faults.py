@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from event_comm import BroadcastReport, Correction, NeighbourEstimate, NeighbourTable
-from uav_sim_node import codec, wire
+from uav_sim_node import wire
 from uav_sim_node.agent import build_agent
 from uav_sim_node.faults import FaultsConfig, FaultyDelivery, LinkFaults, link_rng
 from uav_sim_node.onboard import OnboardStack
@@ -106,9 +106,9 @@ def broadcast(sender="uav1", seq=1, t=0.0, position=(500.0, 0.0, 150.0), velocit
     return wire.broadcast_message(report, None, token)
 
 
-def heard(msg: wire.Odometry):
+def heard(msg: wire.Odometry) -> wire.HeardBroadcast:
     """What a receiver reads of `msg`: rclpy's bytes, read by the codec."""
-    return codec.decode_odometry(wire.serialize_message(msg))
+    return wire.received_broadcast(wire.serialize_message(msg))
 
 
 def malformed(token: int) -> dict[str, bytes]:

@@ -110,14 +110,14 @@ class OnboardStack:
         """The time of the last step this aircraft took (its plant's time)."""
         return self.agent.time_of(self.agent.next_step - 1)
 
-    def read_broadcast(self, data: bytes) -> Optional[codec.Odometry]:
+    def read_broadcast(self, data: bytes) -> Optional[wire.HeardBroadcast]:
         """A broadcast's bytes read by the codec; None, counted as "malformed", when they are not an Odometry."""
-        msg = wire.received_broadcast(data)
-        if msg is None:
+        heard = wire.received_broadcast(data)
+        if heard is None:
             self.rejected["malformed"] += 1
-        return msg
+        return heard
 
-    def on_broadcast(self, sender: str, msg: codec.Odometry) -> bool:
+    def on_broadcast(self, sender: str, heard: wire.HeardBroadcast) -> bool:
         """A broadcast heard on `sender`'s topic (as the codec read it, `read_broadcast`): count it,
         check it, and put it on its way to the neighbour table (through the message faults).
         False when it is rejected."""
@@ -125,22 +125,22 @@ class OnboardStack:
             self.rejected["unknown_sender"] += 1
             return False
         self.received[sender] += 1
-        reason = wire.broadcast_rejection(sender, msg, self.now_s(), self.run_token)
+        reason = wire.broadcast_rejection(sender, heard.msg, self.now_s(), self.run_token)
         if reason is not None:
             self.rejected[reason] += 1
             return False
-        report = wire.report_from_broadcast(sender, wire.carried_sequence(msg), msg)
+        report = heard.report(sender)
         self.delivery.push(sender, round(report.stamp_s / self.agent.step_s), report)
         return True
 
-    def of_this_run(self, sender: str, msg: codec.Odometry) -> bool:
+    def of_this_run(self, sender: str, heard: wire.HeardBroadcast) -> bool:
         """Lockstep, before the inbox counts a message: False (and the rejection counted, by the
         first reason that applies) for one that does not carry the run's token, so a foreign writer
         on a neighbour's topic cannot shift the lockstep counts. This run's own messages are checked
         after they are counted (`on_broadcast`)."""
-        if not self.run_token or wire.carried_token(msg) == float(self.run_token):
+        if not self.run_token or wire.carried_token(heard.msg) == float(self.run_token):
             return True
-        self.rejected[wire.broadcast_rejection(sender, msg, self.now_s(), 0) or "foreign"] += 1
+        self.rejected[wire.broadcast_rejection(sender, heard.msg, self.now_s(), 0) or "foreign"] += 1
         return False
 
 

@@ -87,9 +87,9 @@ class InProcessSwarm:
             if hooks:  # the aircraft's messages in the distributed runner's order; what its ack says is in the ticks
                 messages += ([] if broadcast is None else [broadcast]) + stack.records(k)
         for sender, data in broadcasts:
-            msg = codec.decode_odometry(data)  # one reading for every receiver: the codec's tuples are immutable
+            heard = wire.HeardBroadcast(codec.decode_odometry(data))  # one reading, one report, for every receiver
             for receiver in self.out_neighbours[sender]:
-                self.by_id[receiver].on_broadcast(sender, msg)
+                self.by_id[receiver].on_broadcast(sender, heard)
         for hook in hooks:
             hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
 

@@ -163,24 +163,31 @@ def broadcast_message(report: BroadcastReport, msg: Odometry | None = None, run_
 
 def report_from_broadcast(sender: str, seq: int, msg: codec.Odometry) -> BroadcastReport:
     """`seq`: the sender's broadcast number (`carried_sequence`). The report's arrays are
-    read-only: the in-process runner hands one message to every out-neighbour, and they all get
-    the one report made of it (`_last_report`)."""
-    global _last_report
-    last_msg, report = _last_report
-    if msg is last_msg and report.sender == sender and report.seq == seq:
-        return report
+    read-only: the receivers of one broadcast share its report (`HeardBroadcast`)."""
     carried = np.array(msg.twist_covariance.flat[CORRECTION_SLOTS], float)
     report = BroadcastReport(sender, seq, seconds_of(msg.header.stamp), np.array(msg.position_m),
                              _world_velocity(msg.orientation_xyzw, msg.linear_velocity_mps), Correction(carried[:3], carried[3:6], carried[6:]))
     for array in (carried, report.position_m, report.velocity_mps):
         array.flags.writeable = False
-    _last_report = (msg, report)
     return report
 
 
-_last_report: tuple = (None, None)
-"""(message, report) of the last `report_from_broadcast`: the message is an immutable codec tuple
-held here, so the same object is the same message."""
+class HeardBroadcast:
+    """A broadcast as the codec read it (`msg`), and the report made of it once (`report`): the
+    in-process runner reads each broadcast once and hands it to every out-neighbour of its sender;
+    an aircraft process reads each message it receives."""
+
+    __slots__ = ("msg", "_report")
+
+    def __init__(self, msg: codec.Odometry):
+        self.msg = msg
+        self._report: BroadcastReport | None = None
+
+    def report(self, sender: str) -> BroadcastReport:
+        """The report of this broadcast heard on `sender`'s topic (after `broadcast_rejection` let it through)."""
+        if self._report is None or self._report.sender != sender:
+            self._report = report_from_broadcast(sender, carried_sequence(self.msg), self.msg)
+        return self._report
 
 
 def carried_token(msg: codec.Odometry) -> float:
@@ -199,10 +206,10 @@ BROADCAST_REJECTIONS = ("malformed", "sender_mismatch", "non_finite", "foreign",
 first, bytes that are not an Odometry (`codec.CodecError`), before the message can be read."""
 
 
-def received_broadcast(data: bytes) -> codec.Odometry | None:
+def received_broadcast(data: bytes) -> HeardBroadcast | None:
     """A broadcast's CDR bytes as the codec reads them; None when they are not an Odometry ("malformed")."""
     try:
-        return codec.decode_odometry(data)
+        return HeardBroadcast(codec.decode_odometry(data))
     except codec.CodecError:
         return None
 

@@ -148,22 +148,22 @@ class AircraftProcess:
     def on_broadcast(self, sender: str, data: bytes) -> None:
         if self.stack is None:  # no route yet: no step runs before every aircraft has its route, so none of ours
             return
-        msg = self.stack.read_broadcast(data)
-        if msg is None:
+        heard = self.stack.read_broadcast(data)
+        if heard is None:
             return
         if self.mode == "realtime":
-            self.stack.on_broadcast(sender, msg)
+            self.stack.on_broadcast(sender, heard)
             return
-        if self.stack.of_this_run(sender, msg):
-            self.inbox.on_broadcast(sender, msg)
+        if self.stack.of_this_run(sender, heard):
+            self.inbox.on_broadcast(sender, heard)
             self.try_step()
 
     def try_step(self) -> None:
         if self.pending_tick is None or not self.inbox.ready(self.pending_tick[1]):
             return
         k, announced = self.pending_tick
-        for sender, msg in self.inbox.release(announced):
-            self.stack.on_broadcast(sender, msg)
+        for sender, heard in self.inbox.release(announced):
+            self.stack.on_broadcast(sender, heard)
         self.pending_tick = None
         self.publish(self.stack.step(k, self.node_clock() if self.stack.diagnostics_due(k) else None))
 
