@@ -108,7 +108,7 @@ def process_start_s(pid: int) -> float:
 
 
 def aircraft_start_times(launcher_pid: int, seen: dict) -> None:
-    """Add the start time of every aircraft process below the launcher not seen yet, by id."""
+    """Add the start time of every aircraft process below the launcher not seen yet, by PID."""
     for pid in descendants(launcher_pid):
         if node_role(pid) == "aircraft" and pid not in seen:
             try:
