@@ -34,20 +34,28 @@ def ompl_length(start, goal, radius_m: float) -> float:
     return space.distance(a, b)
 
 
-def ompl_miss(start, goal, radius_m: float, fraction: float = 1e-10) -> float:
-    """How far OMPL's own path begins and ends from the given poses (m; heading errors as rad × R),
-    less what a `fraction` of it at either end can account for: OMPL's `interpolate` returns the
-    poses themselves at t = 0 and 1, so it is sampled just inside them."""
+def ompl_miss(start, goal, radius_m: float, fraction: float = 1e-10) -> tuple[float, float]:
+    """How far OMPL's own path begins and ends from the given poses: (position miss in m, heading
+    miss in rad), less what a `fraction` of it at either end can account for: OMPL's `interpolate`
+    returns the poses themselves at t = 0 and 1, so it is sampled just inside them."""
     space, a, b = _ompl_states(start, goal, radius_m)
     length = space.distance(a, b)
-    misses = []
+    positions, headings = [], []
     for t, pose in ((fraction, start), (1.0 - fraction, goal)):
         state = space.allocState()
         space.interpolate(a, b, t, state)
-        position = math.hypot(state.getX() - pose[0], state.getY() - pose[1])
-        heading = radius_m * abs(wrap_angle(state.getYaw() - pose[2]))
-        misses.append(max(position, heading) - fraction * length)
-    return max(misses)
+        positions.append(math.hypot(state.getX() - pose[0], state.getY() - pose[1]) - fraction * length)
+        headings.append(abs(wrap_angle(state.getYaw() - pose[2])) - fraction * length / radius_m)
+    return max(positions), max(headings)
+
+
+def ompl_misses_beyond_roundoff(start, goal, radius_m: float) -> bool:
+    """Whether OMPL's path misses the given poses by more than the round-off of the poses: 1e-12
+    of the largest coordinate (m, at least 1 m) in position, 1e-12 rad in heading (yaws within
+    ±4π carry about 1e-15 rad)."""
+    position_m, heading_rad = ompl_miss(start, goal, radius_m)
+    scale_m = max(1.0, abs(start[0]), abs(start[1]), abs(goal[0]), abs(goal[1]))
+    return position_m > 1e-12 * scale_m or heading_rad > 1e-12
 
 
 def end_error(path: DubinsPath, goal) -> float:
@@ -79,8 +87,7 @@ def test_lengths_equal_ompl(start, goal, radius_m):
     path = dubins_path(start, goal, radius_m)
     ompl = ompl_length(start, goal, radius_m)
     if abs(path.length_m - ompl) > 1e-6:
-        scale = max(1.0, abs(start[0]), abs(start[1]), abs(goal[0]), abs(goal[1]))
-        assert ompl_miss(start, goal, radius_m) > 1e-12 * scale
+        assert ompl_misses_beyond_roundoff(start, goal, radius_m)
         assert end_error(path, goal) < END_TOLERANCE
 
 
@@ -196,7 +203,21 @@ def test_near_zero_yaw_that_ompl_rounds_to_zero():
     path = dubins_path(start, goal, radius_m)
     assert end_error(path, goal) < END_TOLERANCE
     assert ompl_length(start, goal, radius_m) - path.length_m > 1e-6
-    assert ompl_miss(start, goal, radius_m) > 1e-7
+    assert ompl_miss(start, goal, radius_m)[1] > 5e-8
+
+
+def test_a_heading_change_of_round_off_size_at_the_same_point_is_a_full_turn():
+    """Found by the property test (a fresh-clone suite run): the goal is the start turned 6.4e-12
+    rad to the left. OMPL's DUBINS_EPS shortcut takes the poses as equal and gives length 0, a
+    path that misses the goal heading by those 6.4e-12 rad (its heading miss was once weighed in
+    metres against the coordinates' round-off, 4e-12 m here, and the test failed); ours joins the
+    poses exactly, which at the same point takes a full turn, 2πR."""
+    start, goal, radius_m = (0.0, 4.0, 0.0), (0.0, 4.0, 6.388316112706646e-12), 0.5
+    path = dubins_path(start, goal, radius_m)
+    assert end_error(path, goal) < END_TOLERANCE
+    assert path.length_m == pytest.approx(2.0 * math.pi * radius_m, rel=1e-9)
+    assert ompl_length(start, goal, radius_m) == 0.0
+    assert ompl_misses_beyond_roundoff(start, goal, radius_m)
 
 
 @pytest.mark.parametrize("word, middle", [("LSR", 0.0), ("RSL", 0.0), ("RLR", math.pi), ("LRL", math.pi)])
