@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from collections import Counter
@@ -24,6 +25,7 @@ import pytest
 from conftest import BIN, DEFAULT_SCENARIO, by_topic, only_run_dir, recorded_swarm_run, run_swarm
 from uav_sim_node import wire
 from uav_sim_node.lockstep import parse_tick
+from uav_sim_node.nodes.clock import RECORDER_WINDOW_STEPS
 from uav_sim_node.recording import read_metadata, read_raw
 from uav_sim_node.scenario import load
 
@@ -90,15 +92,20 @@ def test_a_killed_aircraft_is_declared_lost_and_the_others_finish(tmp_path, proc
     run = only_run_dir(out)
     logs = run / "logs"
     assert "SIGKILL to uav3" in (logs / "faults.log").read_text()
-    clock_log = (logs / "clock.log").read_text()
-    assert "uav3 lost: no acknowledgement of step" in clock_log
+    lost_at = re.search(r"uav3 lost: no acknowledgement of step (\d+)", (logs / "clock.log").read_text())
+    assert lost_at, "the clock declared uav3 lost"
+    kill_step = round(4.0 / load(DEFAULT_SCENARIO).step_s)
+    assert int(lost_at[1]) >= kill_step  # the injector heard t = 4 s: the clock had all of uav3's acks to step 199
     steps = load(DEFAULT_SCENARIO, duration_s=12.0).final_step
     topics = by_topic(run)
     for aircraft in ("uav1", "uav2", "uav4"):
         assert len(topics[f"/{aircraft}/state"]) == steps + 1, aircraft
         assert "finished:" in (logs / f"{aircraft}.log").read_text()
+    # Recorded: every state of the steps the recorder had acknowledged when tick 200 went out (it
+    # may lag RECORDER_WINDOW_STEPS); what uav3 published after those and had not yet delivered
+    # died with it (a killed writer resends nothing). Long before the end in any case.
     killed_states = len(topics["/uav3/state"])
-    assert 200 <= killed_states < steps  # killed at or after 4 s (200 steps), long before the end
+    assert kill_step - RECORDER_WINDOW_STEPS <= killed_states < steps
     lost_in_ticks = [parse_tick(wire.deserialize_message(d, wire.UInt64MultiArray).data, IDS)[1].lost
                      for topic, _ty, _t, d in read_raw(run) if topic == "/lockstep/tick"]
     assert lost_in_ticks[0] == frozenset() and lost_in_ticks[-1] == {"uav3"}
