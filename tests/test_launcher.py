@@ -194,9 +194,10 @@ runpy.run_module("uav_sim_node.nodes.aircraft", run_name="__main__", alter_sys=T
 
 
 def test_a_process_that_hangs_after_completing_its_run_does_not_fail_it(tmp_path, processes, dds_env):
-    """uav2 completes its run, says so, then hangs in its teardown for good: the launcher stops it
-    after the settle time, says why, and the run succeeds with everything recorded; also with the
-    ROS log level at warn, which silences the processes' info lines."""
+    """uav2 completes its run, says so, then hangs in its teardown for good: once the others have
+    ended the launcher stops it without waiting for the settle time (two minutes here, so a wait for
+    it would show), says why, and the run succeeds with everything recorded; also with the ROS log
+    level at warn, which silences the processes' info lines."""
     hanging = tmp_path / "hung_after_completing.py"
     hanging.write_text(HUNG_AFTER_COMPLETING)
     wrapper = tmp_path / "python"
@@ -208,9 +209,12 @@ exec "{sys.executable}" "$@"
 """)
     wrapper.chmod(0o755)
     out = tmp_path / "runs"
+    settle_s = 120
+    started = time.monotonic()
     result = run_swarm(processes, dict(dds_env, UAVSWARM_PYTHON=str(wrapper)), out, "--scenario", DEFAULT_SCENARIO,
-                       "--duration", "2", "--settle", "2", "--ros-args", "--log-level", "warn", "--")
+                       "--duration", "2", "--settle", str(settle_s), "--ros-args", "--log-level", "warn", "--")
     assert result.returncode == 0, result.stderr
+    assert time.monotonic() - started < settle_s, "the launcher waited out the settle time for a completed process"
     assert re.search(r"uav2 \(pid \d+\) had completed its run but hung in its teardown: killed", result.stderr), result.stderr
     stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", only_run_dir(out), "--json"], check=True,
                                       capture_output=True, text=True).stdout)

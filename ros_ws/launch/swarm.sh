@@ -329,14 +329,24 @@ for pid in "${pids[@]}"; do case " ${killed_pids[*]} " in *" $pid "*) ;; *) watc
 # Wait for every process to end by itself. Once one has ended, the others get --settle s (10, or
 # $UAVSWARM_SETTLE_S) to follow
 # (they do at once when the run is complete); a run with a dead recorder, clock or aircraft would
-# otherwise wait forever. Ctrl-C and the timeout end the wait too.
+# otherwise wait forever. The wait also ends once every process still running has said its run
+# completed: one hung in its teardown has nothing left to give, and the settle is for those still
+# finishing their run (on a loaded machine that takes seconds). Ctrl-C and the timeout end the wait too.
 timed_out=0 first_exit="" settle=$settle_s
+declare -A completed=()  # pid -> 1 once it said its run completed; looked up only after a first exit
 while [ $interrupted -eq 0 ]; do
-  alive=0
-  for pid in "${watched[@]}"; do kill -0 "$pid" 2>/dev/null && alive=$((alive + 1)); done
+  alive=0 finishing=0
+  for pid in "${watched[@]}"; do
+    kill -0 "$pid" 2>/dev/null || continue
+    alive=$((alive + 1))
+    if [ -n "$first_exit" ] && [ -z "${completed[$pid]:-}" ]; then
+      if completed_run "$pid"; then completed[$pid]=1; else finishing=$((finishing + 1)); fi
+    fi
+  done
   [ $alive -eq 0 ] && break
+  [ -n "$first_exit" ] && [ $finishing -eq 0 ] && break
   now=$(date +%s)
-  [ $alive -lt ${#watched[@]} ] && [ -z "$first_exit" ] && first_exit=$now
+  [ $alive -lt ${#watched[@]} ] && [ -z "$first_exit" ] && first_exit=$now && continue
   [ -n "$first_exit" ] && [ $((now - first_exit)) -ge $settle ] && break
   if [ $((now - started_at)) -ge "$timeout" ]; then timed_out=1; break; fi
   sleep 0.2
