@@ -30,6 +30,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from provenance import revision  # noqa: E402  (a bench module: imported before bench/ leaves the path)
+
 sys.path.remove(str(Path(__file__).resolve().parent))  # bench/planner.py would shadow the planner package
 
 import numpy as np  # noqa: E402
@@ -109,7 +111,7 @@ def summary(walls: list[float], messages: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, help="a recording (default: a fresh 16-aircraft 10 s default run)")
-    parser.add_argument("--before", type=Path, help="root of a checkout of the code before the change (e.g. /work/main)")
+    parser.add_argument("--before", type=Path, help="root of a checkout of the code before the change (e.g. a worktree at the commit before)")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--out", type=Path, default=REPO / "bench" / "results" / "analysis.json")
     args = parser.parse_args()
@@ -136,7 +138,8 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "machine": {"cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
                     "numpy": np.__version__, "load_average_1min": round(os.getloadavg()[0], 2)},
-        "recording": {"path": str(args.run) if args.run else "default.yaml, 16 aircraft, 10 s, in-process", "messages": messages},
+        "trees": {name: revision(root) for name, root in trees.items()},
+        "recording": {"path": args.run.name if args.run else "default.yaml, 16 aircraft, 10 s, in-process", "messages": messages},
         "stats_cli": {name: summary(walls, messages) for name, walls in cli.items()},
         "run_stats": {name: summary(walls, messages) for name, walls in analysis.items()},
         "in_process": {**{name: summary(walls, messages) for name, walls in in_process.items()},

@@ -27,6 +27,8 @@ import sys
 import time
 from pathlib import Path
 
+from provenance import revision
+
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("event_comm", "collision_avoidance", "formation_guidance", "planner", "uav_sim_node", "swarm_analysis")
 AIMS = {"default": 50.0, "paper001": 20.0}
@@ -98,7 +100,7 @@ def main() -> None:
     result = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "repeats": repeats,
               "machine": {"cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
                           "load_average_1min_start": round(load_before, 2), "load_average_1min_end": round(os.getloadavg()[0], 2)},
-              "trees": {tree: str(root) for tree, root in trees.items()}, "cases": results}
+              "trees": {tree: revision(root) for tree, root in trees.items()}, "cases": results}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"written {args.out}")

@@ -8,7 +8,7 @@ Points (default): N = 16, 32, 64 at 50 Hz and N = 128 at 10 Hz, each with both d
 on the default scenario (ring graph, two in-neighbours each), 20 s simulated (--quick: 5 s).
 `--point server:64@50` measures one point; each point's result replaces the one of the same key in
 the output file, so the points can be measured one at a time (the big ones hog both cores: run
-each under `flock /tmp/uavswarm-measure.lock`, a few minutes apiece).
+one at a time with nothing else measuring, a few minutes apiece).
 
 Per point: start-up time (from launching swarm.sh to the moment every aircraft was ready, which
 is the recorder's start stamp less its fixed START_DELAY_S lead), with how far apart the launcher
@@ -37,6 +37,7 @@ from pathlib import Path
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
+from provenance import scrubbed  # before lockstep, which takes bench/ off the path
 from lockstep import REPO, host_stalls, realtime_point
 
 DEFAULT_POINTS = ("simple:16@50", "server:16@50", "simple:32@50", "server:32@50", "simple:64@50", "server:64@50",
@@ -100,6 +101,11 @@ def failure_facts(run_dir: Path, launched: float) -> dict:
 
 
 def measure(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: Path) -> dict:
+    """One point, what the launcher and the processes said written with <scratch> for `workdir`."""
+    return json.loads(scrubbed(json.dumps(measured_point(discovery, n, rate_hz, duration_s, workdir)), workdir))
+
+
+def measured_point(discovery: str, n: int, rate_hz: float, duration_s: float, workdir: Path) -> dict:
     os.environ.update(UAVSWARM_DISCOVERY=discovery, UAVSWARM_PROBE_S="0", UAVSWARM_SETTLE_S=str(SETTLE_S))  # the launcher's defaults
     out = workdir / f"runs_{discovery}_{n}_{rate_hz:g}hz"
     run_dir = out / f"realtime_{n}_0"  # the one run `realtime_point` makes there (lockstep.run's naming)

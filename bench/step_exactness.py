@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from provenance import revision
+
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("event_comm", "collision_avoidance", "formation_guidance", "uav_sim_node")
 
@@ -128,7 +130,7 @@ def main() -> None:
         results[name] = {"outcomes": len(outcomes["after"]), "differing": differing, "rejections_among_them": rejected}
         print(f"{name:<38} {len(outcomes['after']):7d} outcomes, {differing} differing ({rejected} rejections)")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({"before": str(args.before), "cases": args.cases, "checks": results}, indent=2) + "\n")
+    args.out.write_text(json.dumps({"before": revision(args.before), "after": revision(REPO), "cases": args.cases, "checks": results}, indent=2) + "\n")
     print(f"written {args.out}")
 
 
