@@ -12,7 +12,9 @@ see the same load on the shared cores; the figure is the median over repeats. Pe
 - `recorded`: `run_inprocess` into a scratch directory, what `uavswarm sim` runs (markers, MCAP
   writing, metadata; construction and planning included).
 Reported: wall time, real-time factor (simulated s / wall s) and µs per aircraft-step
-(wall / (N·(K+1)), K+1 steps of N aircraft). Aims (issue 13): ≥ 50× real time at N=16 on the
+(wall / (N·(K+1)), K+1 steps of N aircraft); for the cases with an aim, this tree's `phases_after`:
+the bare step's three loops timed apart (plants advanced, decisions and broadcasts made, broadcasts
+delivered) beside the µs per aircraft-step the aim allows. Aims (issue 13): ≥ 50× real time at N=16 on the
 default scenario, ≥ 20× on paper 001; read them against `load_average_1min` of the machine.
 """
 from __future__ import annotations
@@ -50,12 +52,58 @@ print(json.dumps({"aircraft": len(scenario.ids), "steps": scenario.final_step + 
 """
 
 
+PHASE_TIMING = """
+import json, sys, time
+from uav_sim_node.runner import InProcessSwarm
+from uav_sim_node.scenario import load
+path, aircraft, duration_s = sys.argv[1], int(sys.argv[2]) or None, float(sys.argv[3])
+scenario = load(path, aircraft=aircraft, duration_s=duration_s)
+swarm, whole = InProcessSwarm(scenario), InProcessSwarm(scenario)
+walls = {"advance": 0.0, "act": 0.0, "deliver": 0.0}
+broadcasts_sent = 0
+for k in range(scenario.final_step + 1):  # InProcessSwarm.step without hooks, its three loops timed apart
+    stacks = swarm.alive(k)
+    start = time.perf_counter()
+    for stack in stacks:
+        stack.advance(k)
+    advanced = time.perf_counter()
+    broadcasts = [(stack.id, sent[1]) for stack in stacks if (sent := stack.act(k)) is not None]
+    acted = time.perf_counter()
+    swarm.deliver(broadcasts)
+    delivered = time.perf_counter()
+    walls["advance"] += advanced - start; walls["act"] += acted - advanced; walls["deliver"] += delivered - acted
+    broadcasts_sent += len(broadcasts)
+whole.run()
+final = lambda s: [x for stack in s.stacks for x in (*stack.agent.kinematics().position_m, *stack.agent.kinematics().velocity_mps)]
+if final(swarm) != final(whole):
+    raise SystemExit("the phase-timed loop does not step as InProcessSwarm.step does")
+aircraft_steps = len(scenario.ids) * (scenario.final_step + 1)
+print(json.dumps({"us_per_aircraft_step": {name: round(w / aircraft_steps * 1e6, 1) for name, w in walls.items()},
+                  "broadcasts_per_aircraft_step": round(broadcasts_sent / aircraft_steps, 3), "step_s": scenario.step_s,
+                  "aircraft": len(scenario.ids)}))
+"""
+"""The step's three loops (plants and guidance clocks advanced; decisions and broadcasts made; the
+broadcasts decoded and handed to the out-neighbours), each timed on its own in the same run, and
+the run's final states checked against an untimed `InProcessSwarm.run()` bit for bit."""
+
+
 def timed_case(src_root: Path, scenario: Path, aircraft: int, duration_s: float) -> dict:
     """One case in a subprocess running the code under `src_root`: wall times (s) of both runs."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(str(src_root / "src" / p) for p in PACKAGES))
     out = subprocess.run([sys.executable, "-c", CASE_TIMING, str(scenario), str(aircraft), str(duration_s)], env=env, check=True,
                          capture_output=True, text=True, cwd=src_root).stdout
     return json.loads(out)
+
+
+def phases(scenario: Path, aircraft: int, duration_s: float, aim_real_time_factor: float, repeats: int) -> dict:
+    """Where an aircraft-step's time goes in this tree (medians over repeats, µs), beside the
+    budget the aim leaves: at a real-time factor F every aircraft-step may take step_s / (F·N)."""
+    runs = [json.loads(subprocess.run([sys.executable, "-c", PHASE_TIMING, str(scenario), str(aircraft), str(duration_s)],
+                                      check=True, capture_output=True, text=True, cwd=REPO).stdout) for _ in range(repeats)]
+    first = runs[0]
+    return {"us_per_aircraft_step": {name: statistics.median(r["us_per_aircraft_step"][name] for r in runs) for name in first["us_per_aircraft_step"]},
+            "broadcasts_per_aircraft_step": first["broadcasts_per_aircraft_step"],
+            "budget_us_per_aircraft_step_at_aim": round(first["step_s"] / (aim_real_time_factor * first["aircraft"]) * 1e6, 1)}
 
 
 def summary(runs: list[dict], kind: str, duration_s: float) -> dict:
@@ -92,6 +140,8 @@ def main() -> None:
         case = {"scenario": str(scenario.relative_to(REPO)), "aircraft": runs["after"][0]["aircraft"], "duration_s": duration_s,
                 "aim_real_time_factor": AIMS[family] if aircraft in (0, 16) else None,
                 **{tree: {kind: summary(r, kind, duration_s) for kind in ("bare", "recorded")} for tree, r in runs.items()}}
+        if case["aim_real_time_factor"]:
+            case["phases_after"] = phases(scenario.relative_to(REPO), aircraft, duration_s, case["aim_real_time_factor"], repeats)
         if args.before:
             case["speedup"] = {kind: round(case["before"][kind]["median_wall_s"] / case["after"][kind]["median_wall_s"], 2)
                                for kind in ("bare", "recorded")}
@@ -112,6 +162,10 @@ def print_row(name: str, case: dict) -> None:
             bare, recorded = case[tree]["bare"], case[tree]["recorded"]
             print(f"{name:<13} {tree:<6} bare {bare['real_time_factor']:7.2f}x RT {bare['us_per_aircraft_step']:7.1f} us/aircraft-step   "
                   f"recorded {recorded['real_time_factor']:7.2f}x RT {recorded['us_per_aircraft_step']:7.1f} us/aircraft-step", flush=True)
+    if "phases_after" in case:
+        p = case["phases_after"]
+        print(f"{name:<13} after  per aircraft-step: " + ", ".join(f"{k} {v:.1f} us" for k, v in p["us_per_aircraft_step"].items())
+              + f"; the aim leaves {p['budget_us_per_aircraft_step_at_aim']:.1f} us", flush=True)
     if "speedup" in case:
         print(f"{name:<13} speed-up bare {case['speedup']['bare']}x, recorded {case['speedup']['recorded']}x", flush=True)
 

@@ -27,16 +27,18 @@ First, a probe measures how often the host itself stalls an idle process (see `h
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
+import pstats
+import re
+import signal
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
-import pstats
-import re
-import statistics
 from pathlib import Path
 
 import yaml
@@ -62,13 +64,32 @@ def scenario_at_rate(rate_hz: float, workdir: Path) -> Path:
     return path
 
 
+def launch(command: list[str], env: dict, timeout_s: float, grace_s: float = 30.0) -> subprocess.CompletedProcess:
+    """Run the launcher in a process group of its own. On a timeout or a Ctrl-C of the benchmark it
+    is interrupted as a user would (SIGINT: it stops its processes by PID and removes their
+    shared-memory files), and after `grace_s` the whole group is killed, so that no aircraft
+    process outlives the benchmark (subprocess.run's timeout would kill the launcher alone)."""
+    launcher = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        stdout, stderr = launcher.communicate(timeout=timeout_s)
+    except BaseException:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(launcher.pid, signal.SIGINT)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            launcher.communicate(timeout=grace_s)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(launcher.pid, signal.SIGKILL)
+        launcher.communicate()
+        raise
+    return subprocess.CompletedProcess(command, launcher.returncode, stdout, stderr)
+
+
 def run(scenario: Path, n: int, mode: str, duration_s: float, out: Path, python: str = sys.executable) -> dict:
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", UAVSWARM_PYTHON=python)
     env.pop("ROS_DOMAIN_ID", None)  # the launcher claims a free one
     name = f"{mode}_{n}_{len(list(out.glob(f'{mode}_{n}_*'))) if out.exists() else 0}"
-    result = subprocess.run(["bash", str(SWARM_SH), "--scenario", str(scenario), "--aircraft", str(n), "--mode", mode,
-                             "--duration", str(duration_s), "--out", str(out), "--name", name],
-                            env=env, capture_output=True, text=True, timeout=1800)
+    result = launch(["bash", str(SWARM_SH), "--scenario", str(scenario), "--aircraft", str(n), "--mode", mode,
+                     "--duration", str(duration_s), "--out", str(out), "--name", name], env, timeout_s=1800)
     if result.returncode != 0:
         logs = "".join(f"--- {log.name} (last lines)\n" + "\n".join(log.read_text().splitlines()[-5:]) + "\n"
                        for log in sorted((out / name / "logs").glob("*.log"))[:4])

@@ -86,12 +86,16 @@ class InProcessSwarm:
                 broadcasts.append((stack.id, broadcast[1]))
             if hooks:  # the aircraft's messages in the distributed runner's order; what its ack says is in the ticks
                 messages += ([] if broadcast is None else [broadcast]) + stack.records(k)
+        self.deliver(broadcasts)
+        for hook in hooks:
+            hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
+
+    def deliver(self, broadcasts: list[tuple[str, bytes]]) -> None:
+        """Each (sender, CDR bytes) to the sender's out-neighbours, as DDS would hand it to theirs."""
         for sender, data in broadcasts:
             heard = wire.HeardBroadcast(codec.decode_odometry(data))  # one reading, one report, for every receiver
             for receiver in self.out_neighbours[sender]:
                 self.by_id[receiver].on_broadcast(sender, heard)
-        for hook in hooks:
-            hook.published(k, stamp.sec * 1_000_000_000 + stamp.nanosec, messages)
 
     def clock_messages(self, k: int, stamp: codec.Time) -> list[tuple[str, bytes]]:
         """Tick k (the broadcasts every aircraft has sent before step k) and /clock at t_k (`stamp`)."""
