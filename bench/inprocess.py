@@ -15,7 +15,10 @@ Reported: wall time, real-time factor (simulated s / wall s) and µs per aircraf
 (wall / (N·(K+1)), K+1 steps of N aircraft); for the cases with an aim, this tree's `phases_after`:
 the bare step's three loops timed apart (plants advanced, decisions and broadcasts made, broadcasts
 delivered) beside the µs per aircraft-step the aim allows. Aims (issue 13): ≥ 50× real time at N=16 on the
-default scenario, ≥ 20× on paper 001; read them against `load_average_1min` of the machine.
+default scenario, ≥ 20× on paper 001; read them against the machine's `load_average_1min` and
+`python_loop_ms` (a fixed pure-Python loop, timed at the start, the end and before every run: the
+same code's figures scale roughly with it from one machine, or one minute of a shared host, to
+another).
 """
 from __future__ import annotations
 
@@ -106,10 +109,23 @@ def phases(scenario: Path, aircraft: int, duration_s: float, aim_real_time_facto
             "budget_us_per_aircraft_step_at_aim": round(first["step_s"] / (aim_real_time_factor * first["aircraft"]) * 1e6, 1)}
 
 
+def interpreter_speed_ms(repeats: int = 7) -> float:
+    """The machine's speed at what the step is made of, one figure to read the others against
+    across machines: the median wall time (ms) of a fixed pure-Python loop of float arithmetic
+    and calls. On the same code, the cases' times scale roughly with it."""
+    def loop() -> float:
+        start, x = time.perf_counter(), 0.0
+        for i in range(200_000):
+            x = abs(x * 0.5 + float(i))
+        return time.perf_counter() - start
+    return round(statistics.median(loop() for _ in range(repeats)) * 1e3, 2)
+
+
 def summary(runs: list[dict], kind: str, duration_s: float) -> dict:
     wall = statistics.median(r[kind] for r in runs)
     aircraft_steps = runs[0]["aircraft"] * runs[0]["steps"]
     return {"median_wall_s": round(wall, 4), "min_wall_s": round(min(r[kind] for r in runs), 4),
+            "python_loop_ms_median": round(statistics.median(r["python_loop_ms"] for r in runs), 2),
             "real_time_factor": round(duration_s / wall, 2), "us_per_aircraft_step": round(wall / aircraft_steps * 1e6, 1)}
 
 
@@ -130,13 +146,14 @@ def main() -> None:
     args = parser.parse_args()
     repeats, sizes = (1, [4, 16]) if args.quick else (args.repeats, [int(n) for n in args.sizes.split(",")])
     trees = {"after": REPO, **({"before": args.before.resolve()} if args.before else {})}
-    load_before = os.getloadavg()[0]
+    load_before, speed_before = os.getloadavg()[0], interpreter_speed_ms()
     results = {}
     for name, family, scenario, aircraft, duration_s in cases(sizes):
         runs = {tree: [] for tree in trees}
         for _ in range(repeats):
             for tree, root in trees.items():
-                runs[tree].append(timed_case(root, scenario.relative_to(REPO), aircraft, duration_s))
+                speed = interpreter_speed_ms(3)  # this host's speed varies over minutes: taken beside every run
+                runs[tree].append({**timed_case(root, scenario.relative_to(REPO), aircraft, duration_s), "python_loop_ms": speed})
         case = {"scenario": str(scenario.relative_to(REPO)), "aircraft": runs["after"][0]["aircraft"], "duration_s": duration_s,
                 "aim_real_time_factor": AIMS[family] if aircraft in (0, 16) else None,
                 **{tree: {kind: summary(r, kind, duration_s) for kind in ("bare", "recorded")} for tree, r in runs.items()}}
@@ -149,7 +166,8 @@ def main() -> None:
         print_row(name, case)
     result = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "repeats": repeats,
               "machine": {"cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
-                          "load_average_1min_start": round(load_before, 2), "load_average_1min_end": round(os.getloadavg()[0], 2)},
+                          "load_average_1min_start": round(load_before, 2), "load_average_1min_end": round(os.getloadavg()[0], 2),
+                          "python_loop_ms_start": speed_before, "python_loop_ms_end": interpreter_speed_ms()},
               "trees": {tree: revision(root) for tree, root in trees.items()}, "cases": results}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
