@@ -11,6 +11,11 @@ scenario's numbers must rewrite this reference and say so, or list the file in C
 paper001_formation.yaml changed in the safety issue (every aircraft pinned for Theorem 3, the APF
 gain, eq. 26's ŵ term, the dynamic trigger's reset, neighbours' errors against their corrected
 references); its first-layout copy still resolves to the recorded numbers.
+default.yaml's run digests were rewritten on 2026-12-25, when the venv began to pin its numerics
+(uav_sim_node.numerics). They had been recorded with OpenBLAS's SkylakeX kernels, which the first
+host picked for itself. A host that picked Haswell's recorded other last bits in every topic, and
+so failed this test. With the pin, every host records the digests written now. Message counts
+and the resolved numbers did not change.
 """
 from __future__ import annotations
 

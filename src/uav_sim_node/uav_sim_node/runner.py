@@ -32,7 +32,7 @@ import time
 from pathlib import Path
 from typing import Callable, Iterable, Optional, Protocol
 
-from . import codec, wire
+from . import codec, numerics, wire
 from .agent import build_agent
 from .lockstep import tick_data
 from .onboard import OnboardStack
@@ -141,10 +141,12 @@ def run_topics(scenario: Scenario) -> dict[str, str]:
 
 
 def run_facts(scenario: Scenario, mode: str, **extra) -> dict[str, str]:
+    """A run's facts for its metadata; `numerics` is what the writing process computes with
+    (uav_sim_node.numerics: every process of the venv runs the same pin)."""
     return {"scenario": scenario.name, "mode": mode, "trigger": scenario.communication.policy, "avoidance": scenario.avoidance_method,
             "observer": scenario.observer_type, "aircraft": ",".join(scenario.ids), "step_s": repr(scenario.step_s),
             "duration_s": repr(scenario.duration_s), "final_step": scenario.final_step, "safety_distance_m": repr(scenario.safety_distance_m),
-            **extra}
+            "numerics": numerics.in_effect(), **extra}
 
 
 def run_inprocess(scenario: Scenario, run_dir: Path, progress: Optional[Callable[[float], None]] = None,
