@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 
 from provenance import revision
+from uav_sim_node import numerics
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("event_comm", "collision_avoidance", "formation_guidance", "planner", "uav_sim_node", "swarm_analysis")
@@ -167,7 +168,8 @@ def main() -> None:
     result = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "repeats": repeats,
               "machine": {"cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform(),
                           "load_average_1min_start": round(load_before, 2), "load_average_1min_end": round(os.getloadavg()[0], 2),
-                          "python_loop_ms_start": speed_before, "python_loop_ms_end": interpreter_speed_ms()},
+                          "python_loop_ms_start": speed_before, "python_loop_ms_end": interpreter_speed_ms(),
+                          "numerics": numerics.in_effect()},
               "trees": {tree: revision(root) for tree, root in trees.items()}, "cases": results}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")

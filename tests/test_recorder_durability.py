@@ -3,7 +3,9 @@ against what the senders say they sent (their acks, heard by `witness.py`).
 
 * An aircraft SIGKILLed mid-run: the launcher names it and how it died, the lockstep stalls, the
   launcher stops the rest with SIGINT; the recorder's file is closed with its summary and index,
-  and holds every state the others sent (their acks count them) — nothing received is lost.
+  and holds every state the others sent (their acks count them) — nothing received is lost — and
+  the killed one's up to the last it acknowledged, but for that one's state if the kill fell
+  between its ack and its state.
 * The recorder SIGKILLed mid-run: the launcher names it and recovers the file; what the recovery
   keeps is, per topic, a prefix of what was sent, short of it by at most the chunk the recorder was
   filling plus the steps the clock let the aircraft run past the recorder (bound derived below).
@@ -34,13 +36,27 @@ from uav_sim_node.scenario import load
 pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
 WITNESS = Path(__file__).resolve().parent / "witness.py"
 IDS = ("uav1", "uav2", "uav3", "uav4")
+HEARTBEAT_PERIOD_S = 3.0
+"""Fast DDS's default for a reliable writer (rmw_fastrtps sets none): a sample lost on its first
+delivery reaches the reader after the writer's next heartbeat and the reader's request."""
+SETTLE_S = round(3 * HEARTBEAT_PERIOD_S)
+"""How long the launcher lets the stalled survivors and the recorder be after the first death,
+before its SIGINT: long enough for a lost last state to be repaired (a 2 s settle once cut off
+uav4's last state on a slow host: 372 recorded, 373 acknowledged), with a margin of two more
+heartbeats for a loaded machine."""
+PATIENCE_S = 600
+"""The clock's `faults.lost_after_s` in these runs: beyond the settle, so that the lockstep stays
+stalled until the SIGINT (at the default 5 s it declares the killed aircraft lost and goes on
+with the others, whose states of the last steps are then still on their way to the lagging
+recorder when the SIGINT comes)."""
 
 
 def start_run_and_witness(tmp_path, processes, env):
     """A long lockstep run under the launcher, and a witness joining once its processes exist (after
     the launcher's domain probe, which would count the witness as a foreign node)."""
     out = tmp_path / "runs"
-    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--settle", "2", "--out", out],
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--settle", str(SETTLE_S),
+                                "--faults", f"lost_after_s={PATIENCE_S}", "--out", out],
                                env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not list(out.glob("*/logs/uav4.log")):
@@ -111,8 +127,11 @@ def test_killed_aircraft_is_reported_and_the_recorder_closes_with_everything_it_
     for aircraft in IDS:
         states = counts[f"/{aircraft}/state"]
         assert states == list(range(len(states))), aircraft  # every one, in order
-        if aircraft == "uav2":  # it may have published a state it never acknowledged
-            assert len(states) >= sent[aircraft]["states"]
+        if aircraft == "uav2":
+            # An aircraft publishes step k's ack before its state (the ack is on the lockstep's
+            # critical path, onboard.OnboardStack.step), so one killed between the two has
+            # acknowledged a state it never sent (seen: 357 acknowledged, 356 recorded).
+            assert len(states) >= sent[aircraft]["states"] - 1, (len(states), sent)
         else:
             assert len(states) == sent[aircraft]["states"] > 0, (aircraft, len(states), sent)
             assert len(counts.get(f"/{aircraft}/broadcast", [])) == sent[aircraft]["broadcasts"], aircraft
