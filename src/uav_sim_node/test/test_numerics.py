@@ -13,8 +13,8 @@ from uav_sim_node import numerics
 PINNED = "OpenBLAS Nehalem, numpy SIMD baseline"
 HOST_ASKS = [{"OPENBLAS_CORETYPE": "Haswell"}, {"OPENBLAS_CORETYPE": "Sandybridge", "NPY_DISABLE_CPU_FEATURES": "X86_V4"},
              {"OPENBLAS_CORETYPE": "Nehalem", "NPY_DISABLE_CPU_FEATURES": ""}]
-"""What a host's environment may say (this project's hosts have exported OPENBLAS_CORETYPE=Haswell
-or nothing); kernels of x86-64-v3 at most, which every CI host runs."""
+"""What a host's environment may say (the host of 2026-12-25 exported OPENBLAS_CORETYPE=Haswell);
+kernels of x86-64-v3 at most, which the claim's hosts all run."""
 
 RECORDING_DIGEST = """
 import hashlib, sys, tempfile

@@ -1,28 +1,30 @@
-"""Reproducible numerics: one scenario records the same numbers on every x86-64 host.
+"""Reproducible numerics: one scenario records the same numbers on every host inside the envelope
+stated at the end.
 
 Measured 2026-12-25 on one AMD EPYC host, forcing each choice in turn (six shipped scenarios,
 10 s in process, the recorded states, commands and broadcasts hashed). The numbers depended on
 two choices that the libraries make for the CPU they load on:
-- OpenBLAS's kernel. It is picked at load: SkylakeX on the AVX-512 Intel host the project was
-  measured on before, Haswell on this one. 3-vector dot products, `np.linalg.norm` and `R.T @ v`
-  differ between kernels in the last bit. Every scenario changed, and the default scenario's
-  reference digests held on SkylakeX kernels only.
+- OpenBLAS's kernel, picked at load for the CPU unless OPENBLAS_CORETYPE names one. This host
+  exports OPENBLAS_CORETYPE=Haswell. The default scenario's reference digests, recorded on the
+  host before, match the SkylakeX kernels only. 3-vector dot products, `np.linalg.norm` and
+  `R.T @ v` differ between kernels in the last bit, and every scenario's recording changed
+  between some two of Nehalem, Sandybridge, Haswell, Zen and SkylakeX.
 - numpy's SIMD level for its vector loops (x86-64-v2, v3, v4). Three scenarios changed.
 
 So every interpreter of the project's venv pins both before numpy loads. A `.pth` file that
 scripts/install.sh writes (`pth_line`) does this, and `site` runs it at interpreter start, ahead
 of any import. The pins are OpenBLAS's Nehalem kernels and numpy's baseline loops. Both are
 x86-64-v2 code, which numpy 2.4 requires of every host anyway, so every host that runs numpy runs
-them the same way. They override what the environment says: the host of 2026-12-25 came with
-`OPENBLAS_CORETYPE=Haswell` exported, and the one before set none. `UAVSWARM_HOST_NUMERICS=1`
-leaves the environment alone, for whoever wants the host's own kernels back and gives up the
-reproducibility with them.
+them the same way. They override what the environment says (this host's Haswell among it).
+`UAVSWARM_HOST_NUMERICS=1` leaves the environment alone, for whoever wants the host's own kernels
+back and gives up the reproducibility with them.
 
 Not pinned: glibc's libm picks FMA or SSE2 variants of sin, exp, atan2, ... by the CPU, and that
 choice too changed the numbers (measured with `GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F`).
 The loader reads that tunable before any Python runs, so a process cannot set it for itself. The
-envelope of the claim is therefore: x86-64 hosts with FMA (x86-64-v3: Intel since 2013, AMD
-since 2012) and the same glibc (2.36, Debian 12) and wheels (requirements.lock).
+envelope of the claim is therefore: x86-64 hosts with FMA and AVX2 (x86-64-v3: Intel since
+Haswell, 2013; AMD since Excavator, 2015) and the same glibc (2.36, Debian 12) and wheels
+(requirements.lock).
 """
 from __future__ import annotations
 
