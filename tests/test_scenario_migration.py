@@ -12,9 +12,8 @@ paper001_formation.yaml changed in the safety issue (every aircraft pinned for T
 gain, eq. 26's ŵ term, the dynamic trigger's reset, neighbours' errors against their corrected
 references); its first-layout copy still resolves to the recorded numbers.
 default.yaml's run digests were rewritten on 2026-12-25, when the venv began to pin its numerics
-(uav_sim_node.numerics). They had been recorded with OpenBLAS's SkylakeX kernels, which the first
-host picked for itself. A host that picked Haswell's recorded other last bits in every topic, and
-so failed this test. With the pin, every host records the digests written now. Message counts
+(uav_sim_node.numerics). The old digests match OpenBLAS's SkylakeX kernels only; a host that
+exported OPENBLAS_CORETYPE=Haswell recorded other last bits in every topic, and so failed this test. With the pin, every host records the digests written now. Message counts
 and the resolved numbers did not change.
 """
 from __future__ import annotations

@@ -16,6 +16,8 @@ HOST_ASKS = [{"OPENBLAS_CORETYPE": "Haswell"}, {"OPENBLAS_CORETYPE": "Sandybridg
 """What a host's environment may say (the host of 2026-12-25 exported OPENBLAS_CORETYPE=Haswell);
 kernels of x86-64-v3 at most, which the claim's hosts all run."""
 
+SAYS_NUMERICS = "from uav_sim_node.numerics import in_effect; print(in_effect())"
+
 RECORDING_DIGEST = """
 import hashlib, sys, tempfile
 from pathlib import Path
@@ -54,11 +56,11 @@ def test_the_venv_writes_the_pin_as_the_module_says():
 
 def test_every_interpreter_runs_the_pinned_numerics_whatever_the_host_asks_for():
     for asks in HOST_ASKS:
-        assert fresh_interpreter("from uav_sim_node.numerics import in_effect; print(in_effect())", **asks) == PINNED, asks
+        assert fresh_interpreter(SAYS_NUMERICS, **asks) == PINNED, asks
 
 
 def test_the_opt_out_leaves_the_host_its_kernels():
-    said = fresh_interpreter("from uav_sim_node.numerics import in_effect; print(in_effect())",
+    said = fresh_interpreter(SAYS_NUMERICS,
                              OPENBLAS_CORETYPE="Sandybridge", **{numerics.OPT_OUT: "1"})
     assert said.startswith("OpenBLAS Sandybridge"), said
 
