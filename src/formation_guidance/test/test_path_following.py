@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from formation_guidance.path_following import (GRAVITY_MPS2, ArcSegment, LineSegment, PathFollowingGuidance, PathManager,
                                                VectorFieldGains, coordinated_turn_rate_radps, orbit_command,
                                                orbit_roll_feedforward_rad, straight_line_command, wrap_angle)
+from planner import dubins_path  # a sibling package of this repo: a missing one is a broken install, not a skip
 from kinematic_zagi import ALTITUDE_TIME_CONSTANT_S, COURSE_TIME_CONSTANT_S, ZAGI_KINEMATIC, BroadcastCounter
 
 GAINS = VectorFieldGains(line_gain_per_m=0.02, approach_angle_rad=math.pi / 3.0, orbit_gain=2.0)
@@ -220,9 +221,8 @@ def test_a_planner_dubins_path_maps_onto_the_segments_field_by_field():
     """planner.route.Line(start, direction, length) and Arc(centre, radius_m, direction,
     start_angle_rad, sweep_rad, climb_m) are LineSegment and ArcSegment with the same fields in
     the same order: an RSR word flown from its start stays within the bound above."""
-    planner = pytest.importorskip("planner")
     radius = RADIUS_M
-    path = planner.dubins_path((0.0, 0.0, math.pi / 2.0), (600.0, 450.0, 0.0), radius)
+    path = dubins_path((0.0, 0.0, math.pi / 2.0), (600.0, 450.0, 0.0), radius)
     segments = [LineSegment(p.start, p.direction, p.length) if p.kind == "S" else
                 ArcSegment(p.centre, p.radius_m, p.direction, p.start_angle_rad, p.sweep_rad, p.climb_m) for p in path.segments()]
     assert path.word == "RSR" and len(segments) == 3

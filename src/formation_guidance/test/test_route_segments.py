@@ -13,6 +13,8 @@ from hypothesis import strategies as st
 
 from formation_guidance.path_following import (ArcSegment, FollowingEnvelope, LineSegment, PathFollowingGuidance, VectorFieldGains,
                                                run_out, segments_through_poses, wrap_angle)
+from planner import dubins_path  # a sibling package of this repo: a missing one is a broken install, not a skip
+from planner.route import joint_poses
 from kinematic_zagi import COURSE_TIME_CONSTANT_S, ZAGI_KINEMATIC, BroadcastCounter
 
 coordinate = st.floats(-5000.0, 5000.0)
@@ -58,14 +60,11 @@ def test_a_line_is_rebuilt_from_its_end_poses(x, y, yaw, length, slope):
 def test_a_dubins_route_travels_as_poses_and_comes_back_whole():
     """planner.route.joint_poses → segments_through_poses: the rebuilt lines and arcs are the
     route (at fractions of each piece, to 1e-9 m), every arc in pieces of at most the turn asked."""
-    planner = pytest.importorskip("planner")
-    from planner.route import joint_poses
-
     rng = np.random.default_rng(11)
     for _ in range(50):
         start = (*rng.uniform(-800.0, 800.0, 2), rng.uniform(-math.pi, math.pi))
         goal = (*rng.uniform(-800.0, 800.0, 2), rng.uniform(-math.pi, math.pi))
-        route = planner.dubins_path(start, goal, rng.uniform(30.0, 200.0))
+        route = dubins_path(start, goal, rng.uniform(30.0, 200.0))
         s, poses = joint_poses(route, max_turn_rad=math.pi / 8.0)
         segments = segments_through_poses(poses)
         assert s[0] == 0.0 and s[-1] == pytest.approx(route.length_m, rel=1e-12)
