@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import event, example, given, settings
+from hypothesis import assume, event, example, given, settings
 from hypothesis import strategies as st
 
 from collision_avoidance import (BarrierSettings, ReferenceLimits, ReferenceCorrection, SafetyFilter, SafetyMargins,
@@ -280,8 +280,7 @@ def test_the_filter_with_one_neighbour_is_the_half_space_projection_of_a_des(acr
     neighbour_v = np.array([-150.0, 20.0, 5.0])
     relative = v - neighbour_v
     side = across - (across @ relative) / (relative @ relative) * relative
-    if np.linalg.norm(side) < 1e-3:
-        return
+    assume(np.linalg.norm(side) >= 1e-3)  # `across` along the relative velocity has no side to miss on
     miss_vector = miss_m * side / np.linalg.norm(side)
     neighbour_p = -(miss_vector - tau_s * relative)  # p_i = 0: p = q − τ v
     envelope = AccelerationEnvelope(-1000.0, 1000.0, -1000.0, 1000.0, 1000.0)

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import polynomial as P
 
@@ -28,8 +28,7 @@ def speed_fit_residual(control_points: np.ndarray, degree: int = 4) -> float:
 @settings(max_examples=60, deadline=None)
 @given(point, direction, point, direction, speed, speed, branch)
 def test_hodograph_length_is_a_quartic_and_the_hermite_data_hold(p0, a0, p5, a5, m0, m5, phases):
-    if np.linalg.norm(np.subtract(p5, p0)) < 1.0:
-        return
+    assume(np.linalg.norm(np.subtract(p5, p0)) >= 1.0)  # ends (nearly) coincident are no route piece: pieces span metres or more
     t0, t5 = tangent_from_angles(*a0), tangent_from_angles(*a5)
     curve = PHQuintic(p0, t0, p5, t5, m0, m5, phases)
     b = curve.control_points
