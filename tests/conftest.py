@@ -29,6 +29,23 @@ NO_PROBE = {"UAVSWARM_PROBE_S": "0"}
 claimed for it alone, and tests/test_discovery_hygiene.py probes on purpose (`--probe`)."""
 
 
+LOG_TAIL_LINES = 25
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """A failing DDS test explains itself: the report gets the tail of every process log its runs
+    wrote under the test's tmp_path (the aircraft's logs name the readers each writer had matched,
+    the clock's its tick readers, the launcher's how each process ended)."""
+    outcome = yield
+    report = outcome.get_result()
+    tmp_path = item.funcargs.get("tmp_path") if hasattr(item, "funcargs") else None
+    if report.failed and report.when in ("setup", "call") and item.get_closest_marker("dds") and tmp_path is not None:
+        for log in sorted(Path(tmp_path).rglob("*.log")):
+            lines = log.read_text(errors="replace").splitlines()[-LOG_TAIL_LINES:]
+            report.sections.append((f"{log.relative_to(tmp_path)} (last {len(lines)} lines)", "\n".join(lines)))
+
+
 @pytest.fixture
 def dds_env():
     """Environment for DDS processes: localhost discovery, a domain of this test's own."""

@@ -1,24 +1,25 @@
 """The recorder never loses what it was sent before a stop, counted with a standard MCAP reader
-against what the senders say they sent (their acks, heard by `witness.py`).
+against what the senders say they sent (their acks, heard by `witness.py`, a reader the run
+waits for before step 0: `swarm.sh --witnesses 1`, so it hears every ack from the first).
 
-* An aircraft SIGKILLed mid-run: the launcher names it and how it died, the lockstep stalls, the
-  launcher stops the rest with SIGINT; the recorder's file is closed with its summary and index,
-  and holds every state the others sent (their acks count them) — nothing received is lost — and
-  the killed one's up to the last it acknowledged, but for that one's state if the kill fell
-  between its ack and its state.
-* The recorder SIGKILLed mid-run: the launcher names it and recovers the file; what the recovery
-  keeps is, per topic, a prefix of what was sent, short of it by at most the chunk the recorder was
-  filling plus the steps the clock let the aircraft run past the recorder (bound derived below).
+* An aircraft SIGKILLed from outside the run (a crash, the OOM killer, a kill by hand) is a lost
+  aircraft, not the end of the run: the launcher names it and how it died, the clock declares it
+  lost after `faults.lost_after_s`, the others fly to the end, and the recorder closes the file
+  with its summary and index holding every state and broadcast the others sent, and the killed
+  one's up to the last it acknowledged, but for that one's state if the kill fell between its ack
+  and its state. The launcher exits 1.
+* The recorder SIGKILLed mid-run: the lockstep stalls, the launcher names the recorder, stops the
+  rest and recovers the file; what the recovery keeps is, per topic, a prefix of what was sent,
+  short of it by at most the chunk the recorder was filling plus the steps the clock let the
+  aircraft run past the recorder (bound derived below).
 """
 from __future__ import annotations
 
 import math
 import os
-import select
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -27,7 +28,8 @@ from rosbags.highlevel import AnyReader
 
 from conftest import DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir
 from test_launcher import node_role
-from witness import read, sent_counts
+from waiting import wait_until
+from witness import WITNESSING, ack_steps, latest_tick, read, sent_counts
 from uav_sim_node.nodes.clock import RECORDER_WINDOW_STEPS
 from uav_sim_node.nodes.recorder import cdr_stamp_ns
 from uav_sim_node.recording import CHUNK_BYTES, MESSAGE_RECORD_BYTES, mcap_path_of, read_metadata
@@ -40,38 +42,31 @@ HEARTBEAT_PERIOD_S = 3.0
 """Fast DDS's default for a reliable writer (rmw_fastrtps sets none): a sample lost on its first
 delivery reaches the reader after the writer's next heartbeat and the reader's request."""
 SETTLE_S = round(3 * HEARTBEAT_PERIOD_S)
-"""How long the launcher lets the stalled survivors and the recorder be after the first death,
-before its SIGINT: long enough for a lost last state to be repaired (a 2 s settle once cut off
-uav4's last state on a slow host: 372 recorded, 373 acknowledged), with a margin of two more
-heartbeats for a loaded machine."""
-PATIENCE_S = 600
-"""The clock's `faults.lost_after_s` in these runs: beyond the settle, so that the lockstep stays
-stalled until the SIGINT (at the default 5 s it declares the killed aircraft lost and goes on
-with the others, whose states of the last steps are then still on their way to the lagging
-recorder when the SIGINT comes)."""
+"""How long the launcher lets the stalled survivors be after the recorder's death, before its
+SIGINT: long enough for an ack lost on its first delivery to be repaired to the witness, with a
+margin of two more heartbeats for a loaded machine."""
+START_TIMEOUT_S = 120.0
+"""Discovery (the aircraft wait up to 60 s for their peers) and the first steps, on a loaded host."""
 
 
-def start_run_and_witness(tmp_path, processes, env):
-    """A long lockstep run under the launcher, and a witness joining once its processes exist (after
-    the launcher's domain probe, which would count the witness as a foreign node)."""
+def start_run_and_witness(tmp_path, processes, env, duration_s: float, *launcher_args):
+    """A lockstep run under the launcher that waits for one witness, and the witness, started
+    together; returns once the witness has heard every aircraft."""
     out = tmp_path / "runs"
-    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--settle", str(SETTLE_S),
-                                "--faults", f"lost_after_s={PATIENCE_S}", "--out", out],
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not list(out.glob("*/logs/uav4.log")):
-        time.sleep(0.1)
     heard = tmp_path / "witness.jsonl"
-    witness = processes.start([sys.executable, WITNESS, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--out", heard], env=env,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # Its counts are what it hears after matching every aircraft's acks; a kill before that (once
-    # seen: two aircraft with none heard) would leave nothing to compare the recording with.
-    ready, _, _ = select.select([witness.stdout], [], [], 60.0)
-    assert ready and "witnessing" in witness.stdout.readline(), "the witness did not match every aircraft's acks within 60 s"
-    deadline = time.monotonic() + 120  # chunks (256 KiB each before compression) on disk
-    while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 300_000:
-        time.sleep(0.2)
+    witness = processes.start([sys.executable, WITNESS, "--scenario", DEFAULT_SCENARIO, "--duration", duration_s, "--out", heard],
+                              env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", duration_s, "--witnesses", "1",
+                                *launcher_args, "--out", out], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = witness.stdout.readline()  # the witness prints it, or ends: no wait without an end
+    assert line.strip() == WITNESSING, f"the witness ended without hearing every aircraft: {line!r} {witness.stderr.read()}"
     return out, launcher, witness, heard
+
+
+def wait_for_step(heard: Path, step: int) -> None:
+    """Until the witness has heard tick `step`: the run is that far."""
+    wait_until(lambda: heard.exists() and latest_tick(read(heard)) >= step, START_TIMEOUT_S, f"the witness to hear tick {step}",
+               seen=lambda: latest_tick(read(heard)) if heard.exists() else "no witness file")
 
 
 def pid_of(launcher, role: str, aircraft: str | None = None) -> int:
@@ -106,17 +101,27 @@ def stop_witness(witness, heard):
     return sent_counts(read(heard), IDS)
 
 
-def test_killed_aircraft_is_reported_and_the_recorder_closes_with_everything_it_was_sent(tmp_path, processes, dds_env):
-    out, launcher, witness, heard = start_run_and_witness(tmp_path, processes, dds_env)
-    victim = pid_of(launcher, "aircraft", "uav2")
+KILL_STEP = 75
+"""The issue's case: uav3 killed 1.5 s into the default scenario's 40 s (step 75 of 2000)."""
+
+
+def test_an_aircraft_killed_from_outside_is_lost_and_the_others_fly_to_the_end(tmp_path, processes, dds_env):
+    duration_s = 40.0
+    out, launcher, witness, heard = start_run_and_witness(tmp_path, processes, dds_env, duration_s)
+    wait_for_step(heard, KILL_STEP)
+    victim = pid_of(launcher, "aircraft", "uav3")
     os.kill(victim, signal.SIGKILL)
-    _stdout, stderr = launcher.communicate(timeout=120)
-    sent = stop_witness(witness, heard)
+    stdout, stderr = launcher.communicate(timeout=300)
+    witness.communicate(timeout=60)  # it ends by itself: every survivor's last ack, uav3 marked lost, the end tick
+    assert witness.returncode == 0
+    sent = sent_counts(read(heard), IDS)
     assert launcher.returncode == 1, stderr
-    assert f"uav2 (pid {victim}) killed by SIGKILL (status 137) before the run ended" in stderr, stderr
+    assert f"uav3 (pid {victim}) killed by SIGKILL (status 137) before the run ended" in stderr, stderr
+    assert "1 aircraft process(es) failed" in stderr and "ended early" not in stderr, stderr
     run_dir = only_run_dir(out)
-    assert "killed by SIGKILL" in (run_dir / "logs" / "launcher.log").read_text()
-    assert read_metadata(run_dir)["uavswarm.result"]["end"] == "signal SIGINT"
+    assert "uav3 is lost to the run; the others fly on" in (run_dir / "logs" / "launcher.log").read_text()
+    assert "lost aircraft: uav3 at step" in (run_dir / "logs" / "clock.log").read_text()
+    assert read_metadata(run_dir)["uavswarm.result"]["end"] == "completed"
     with open(mcap_path_of(run_dir), "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
@@ -124,26 +129,37 @@ def test_killed_aircraft_is_reported_and_the_recorder_closes_with_everything_it_
         assert summary.statistics.message_count == message_count(run_dir) > 0
         assert len(summary.chunk_indexes) == summary.statistics.chunk_count > 1, "and the chunk index"
     counts = recorded(run_dir)
+    steps = load(DEFAULT_SCENARIO, duration_s=duration_s).final_step
     for aircraft in IDS:
         states = counts[f"/{aircraft}/state"]
         assert states == list(range(len(states))), aircraft  # every one, in order
-        if aircraft == "uav2":
+        assert ack_steps(read(heard), aircraft) == list(range(sent[aircraft]["states"])), f"the witness heard every ack of {aircraft}"
+        if aircraft == "uav3":
             # An aircraft publishes step k's ack before its state (the ack is on the lockstep's
             # critical path, onboard.OnboardStack.step), so one killed between the two has
             # acknowledged a state it never sent (seen: 357 acknowledged, 356 recorded).
-            assert len(states) >= sent[aircraft]["states"] - 1, (len(states), sent)
-        else:
-            assert len(states) == sent[aircraft]["states"] > 0, (aircraft, len(states), sent)
-            assert len(counts.get(f"/{aircraft}/broadcast", [])) == sent[aircraft]["broadcasts"], aircraft
+            assert sent[aircraft]["states"] - 1 <= len(states) <= sent[aircraft]["states"], (len(states), sent)
+            assert KILL_STEP <= sent[aircraft]["states"] < steps, sent
+        else:  # flew to t = 40 s, and everything it sent is recorded
+            assert len(states) == sent[aircraft]["states"] == steps + 1, (aircraft, len(states), sent)
+            assert len(counts.get(f"/{aircraft}/broadcast", [])) == sent[aircraft]["broadcasts"] > 0, aircraft
+    assert "uav4" in stdout  # the summary
 
 
 def test_killed_recorder_loses_at_most_the_chunk_it_was_filling(tmp_path, processes, dds_env):
-    out, launcher, witness, heard = start_run_and_witness(tmp_path, processes, dds_env)
+    duration_s = 600.0
+    out, launcher, witness, heard = start_run_and_witness(tmp_path, processes, dds_env, duration_s, "--settle", str(SETTLE_S))
+    # By tick 500 the recorder has acknowledged step 500 − W − 1 at least (the clock's window), so
+    # it holds over 480 steps of 4 aircraft's states, commands and broadcasts (over 1 MB of records):
+    # several CHUNK_BYTES chunks closed and on disk before the kill.
+    wait_for_step(heard, 500)
     victim = pid_of(launcher, "recorder")
     children = descendants(launcher.pid)
     os.kill(victim, signal.SIGKILL)
     _stdout, stderr = launcher.communicate(timeout=120)
     sent = stop_witness(witness, heard)
+    for aircraft in IDS:
+        assert ack_steps(read(heard), aircraft) == list(range(sent[aircraft]["states"])), f"the witness heard every ack of {aircraft}"
     assert launcher.returncode == 1, stderr
     assert f"recorder (pid {victim}) killed by SIGKILL (status 137) before the run ended" in stderr, stderr
     assert "recovering" in stderr and "ended early" in stderr
@@ -168,5 +184,5 @@ def test_killed_recorder_loses_at_most_the_chunk_it_was_filling(tmp_path, proces
         assert 0 <= lost <= bound, (aircraft, sent[aircraft], len(states), bound)
         broadcasts_lost = sent[aircraft]["broadcasts"] - len(counts.get(f"/{aircraft}/broadcast", []))
         assert 0 <= broadcasts_lost <= bound, aircraft
-    steps = load(DEFAULT_SCENARIO, duration_s=600).final_step
+    steps = load(DEFAULT_SCENARIO, duration_s=duration_s).final_step
     assert all(sent[a]["states"] < steps for a in IDS), "killed mid-run"

@@ -7,12 +7,20 @@
 #                          [--avoidance apf_cbf|apf|cone_cbf|apffcm|standard_apf|none] [--observer fwnn|neural|none]
 #                          [--namespace NS] [--out DIR] [--name NAME] [--timeout S] [--grace S]
 #                          [--foreign refuse|warn] [--probe S] [--settle S] [--stagger S] [--faults KEY=VALUE,...]
+#                          [--witnesses N]
 #                          [--foxglove [PORT]] [--foxglove-host HOST] [--discovery simple|server]
 #                          [--discovery-port PORT] [--discovery-host HOST] [--ros-args ARGS... [--]]
 #
 # --faults overrides keys of the scenario's faults: section (drop.model=independent,drop.probability=0.3,
 # delay.fixed_s=0.05,kill=[{aircraft: uav3, at_s: 20}], ...); kills and freezes are sent by a fault
-# injector process; an aircraft killed that way is reported, not counted as failed.
+# injector process; an aircraft killed that way is reported, not counted as failed. Any other death of
+# an aircraft process during the run (a crash, the OOM killer, a kill by hand: any signal, any exit
+# status) is a lost aircraft as well: the others fly to the end (in lockstep the clock declares it
+# lost after faults.lost_after_s), the recorder closes with everything, and the launcher exits 1
+# naming the dead process and how it died.
+# --witnesses N: N processes outside the run (a test's witness) read every aircraft's acks and the
+# clock's ticks; the run starts only once those writers have matched them too, so they hear it from
+# step 0 (start them after the probe, or pass --probe 0).
 # The scenario is validated first: an invalid file exits 2 before any process starts.
 # --namespace puts the whole swarm under NS (aircraft K in NS/uavK, the clock and recorder in NS);
 # the arguments after --ros-args (up to a --) go to every process as its ROS 2 arguments (remaps,
@@ -50,10 +58,10 @@ PY=${UAVSWARM_PYTHON:-$repo/.venv/bin/python}
 
 scenario="" aircraft="" mode=lockstep duration="" trigger="" avoidance="" observer="" out="runs" name="" timeout="" grace=5 faults=""
 namespace="" ros_args=() foreign=refuse probe_s=${UAVSWARM_PROBE_S:-3} settle_s=${UAVSWARM_SETTLE_S:-10}
-stagger_s=${UAVSWARM_STAGGER_S:-0}
+stagger_s=${UAVSWARM_STAGGER_S:-0} witnesses=0
 foxglove_port="" foxglove_host=127.0.0.1
 discovery=${UAVSWARM_DISCOVERY:-simple} discovery_port="" discovery_host=127.0.0.1
-usage() { sed -n '2,42p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,50p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=${2:-}; shift 2 ;;
@@ -73,6 +81,7 @@ while [ $# -gt 0 ]; do
     --probe) probe_s=${2:-}; shift 2 ;;
     --settle) settle_s=${2:-}; shift 2 ;;
     --stagger) stagger_s=${2:-}; shift 2 ;;
+    --witnesses) witnesses=${2:-}; shift 2 ;;
     --foxglove) foxglove_port=8765; shift
                 case "${1:-}" in [0-9]*) foxglove_port=$1; shift ;; esac ;;
     --foxglove-host) foxglove_host=${2:-}; shift 2 ;;
@@ -101,6 +110,7 @@ case "$namespace" in ''|/*) namespace=${namespace%/} ;; *) echo "swarm.sh: --nam
 for option in "grace:$grace" "timeout:${timeout:-0}" "settle:$settle_s"; do
   case "${option#*:}" in ''|*[!0-9]*) echo "swarm.sh: --${option%%:*} '${option#*:}': expected a whole number of seconds" >&2; exit 2 ;; esac
 done
+case "$witnesses" in ''|*[!0-9]*) echo "swarm.sh: --witnesses '$witnesses': expected a whole number of processes" >&2; exit 2 ;; esac
 
 overrides=()
 [ -n "$aircraft" ] && overrides+=(--aircraft "$aircraft")
@@ -216,7 +226,7 @@ common=(--scenario "$scenario" "${overrides[@]}")
 # aircraft from 31 on, since the N processes start on shared cores and each needs about 1.3 s of
 # CPU to import its modules here; the first one up waits for the last, started N·stagger later.
 discovery_timeout_s=$(awk -v n="${#ids[@]}" -v s="$stagger_s" 'BEGIN { printf "%.1f", (n > 30 ? 2 * n : 60) + n * s }')
-swarm_ros=(--ros-args -r "__ns:=${namespace:-/}" -p "discovery_timeout_s:=$discovery_timeout_s")
+swarm_ros=(--ros-args -r "__ns:=${namespace:-/}" -p "discovery_timeout_s:=$discovery_timeout_s" -p "witnesses:=$witnesses")
 pids=() aircraft_pids=() aircraft_pid_args=() killed_pids=() viewer_pids=()
 declare -A role_of=()  # pid -> recorder, clock, planner or the aircraft id, for the failure report
 progress=()
@@ -305,7 +315,8 @@ if [ "$mode" = lockstep ]; then
 fi
 for id in "${ids[@]}"; do
   [ $interrupted -eq 0 ] || break  # Ctrl-C while the aircraft are being started (--stagger): start no more
-  own_ros=(--ros-args -r "__ns:=$namespace/$id" -p "run_token:=$run_token" -p "discovery_timeout_s:=$discovery_timeout_s")
+  own_ros=(--ros-args -r "__ns:=$namespace/$id" -p "run_token:=$run_token" -p "discovery_timeout_s:=$discovery_timeout_s"
+           -p "witnesses:=$witnesses")
   [ "$mode" = lockstep ] && own_ros+=(-p use_sim_time:=true)
   [ $secured -eq 1 ] && own_ros+=(--enclave "$namespace/$id")
   "$PY" -m uav_sim_node.nodes.aircraft "${common[@]}" --id "$id" --mode "$mode" "${own_ros[@]}" "${ros_args[@]}" >"$run_dir/logs/$id.log" 2>&1 &
@@ -326,46 +337,65 @@ fi
 watched=()
 for pid in "${pids[@]}"; do case " ${killed_pids[*]} " in *" $pid "*) ;; *) watched+=("$pid") ;; esac; done
 
-# Wait for every process to end by itself. Once one has ended, the others get --settle s (10, or
-# $UAVSWARM_SETTLE_S) to follow
-# (they do at once when the run is complete); a run with a dead recorder, clock or aircraft would
-# otherwise wait forever. The wait also ends once every process still running has said its run
-# completed: one hung in its teardown has nothing left to give, and the settle is for those still
-# finishing their run (on a loaded machine that takes seconds). Ctrl-C and the timeout end the wait too.
+# Wait for every process to end by itself. An aircraft that dies before its run completed is lost
+# to the run, not its end: it is named at once and the others fly on (in lockstep the clock's lost
+# rule decides when they go on without it; in real time nothing waits for it). Once a process has
+# ended otherwise (completed its run, or the recorder, the clock or the planner died), or no
+# aircraft is left flying, the others get --settle s (10, or $UAVSWARM_SETTLE_S) to follow (they do
+# at once when the run is complete); a run with a dead recorder or clock would otherwise wait
+# forever. The wait also ends once every process still running has said its run completed: one hung
+# in its teardown has nothing left to give, and the settle is for those still finishing their run
+# (on a loaded machine that takes seconds). Ctrl-C and the timeout end the wait too.
 timed_out=0 first_exit="" settle=$settle_s
 declare -A completed=()  # pid -> 1 once it said its run completed; looked up only after a first exit
+declare -A status_of=()  # pid -> its wait status, once it has ended (a pid is waited for once)
+is_aircraft() { case " ${aircraft_pids[*]} " in *" $1 "*) return 0 ;; esac; return 1; }
+reap_ended() {  # wait for (and so learn the status of) every process of the run that has ended; report each failure
+  local pid rc
+  for pid in "${pids[@]}"; do
+    [ -z "${status_of[$pid]:-}" ] && ! kill -0 "$pid" 2>/dev/null || continue
+    wait "$pid" 2>/dev/null; rc=$?  # (bash's own job notice would say it again)
+    status_of[$pid]=$rc
+    case " ${killed_pids[*]} " in
+      *" $pid "*) [ $rc -eq 137 ] && { echo "swarm.sh: ${role_of[$pid]} (pid $pid) killed by fault injection (SIGKILL), as the scenario asks" >&2; continue; } ;;
+    esac
+    [ $rc -eq 0 ] || report_failure "$pid" "$rc"
+    if is_aircraft "$pid" && [ $rc -ne 0 ]; then
+      echo "swarm.sh: ${role_of[$pid]} is lost to the run; the others fly on" >>"$run_dir/logs/launcher.log"
+    elif [ -z "$first_exit" ]; then
+      first_exit=$(date +%s)
+    fi
+  done
+}
 while [ $interrupted -eq 0 ]; do
-  alive=0 finishing=0
+  reap_ended
+  alive=0 finishing=0 flying=0
   for pid in "${watched[@]}"; do
     kill -0 "$pid" 2>/dev/null || continue
     alive=$((alive + 1))
+    is_aircraft "$pid" && flying=$((flying + 1))
     if [ -n "$first_exit" ] && [ -z "${completed[$pid]:-}" ]; then
       if completed_run "$pid"; then completed[$pid]=1; else finishing=$((finishing + 1)); fi
     fi
   done
   [ $alive -eq 0 ] && break
-  [ -n "$first_exit" ] && [ $finishing -eq 0 ] && break
   now=$(date +%s)
-  [ $alive -lt ${#watched[@]} ] && [ -z "$first_exit" ] && first_exit=$now && continue
+  [ $flying -eq 0 ] && [ -z "$first_exit" ] && first_exit=$now && continue  # no aircraft left: nothing more will come
+  [ -n "$first_exit" ] && [ $finishing -eq 0 ] && break
   [ -n "$first_exit" ] && [ $((now - first_exit)) -ge $settle ] && break
   if [ $((now - started_at)) -ge "$timeout" ]; then timed_out=1; break; fi
   sleep 0.2
 done
 
+reap_ended
 failed=0 left_running=0 infrastructure_failed=0 viewer_failed=0
 for pid in "${viewer_pids[@]}"; do kill -0 "$pid" 2>/dev/null || { wait "$pid" || viewer_failed=1; }; done
 for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && ! completed_run "$pid" && left_running=$((left_running + 1)); done
-for pid in "${pids[@]}"; do
-  if ! kill -0 "$pid" 2>/dev/null; then
-    wait "$pid"; rc=$?
-    case " ${killed_pids[*]} " in
-      *" $pid "*) [ $rc -eq 137 ] && { echo "swarm.sh: ${role_of[$pid]} (pid $pid) killed by fault injection (SIGKILL), as the scenario asks" >&2; continue; } ;;
-    esac
-    if [ $rc -ne 0 ]; then
-      report_failure "$pid" "$rc"
-      case " ${aircraft_pids[*]} " in *" $pid "*) failed=$((failed + 1)) ;; *) infrastructure_failed=1 ;; esac
-    fi
-  fi
+for pid in "${!status_of[@]}"; do
+  rc=${status_of[$pid]}
+  case " ${killed_pids[*]} " in *" $pid "*) [ $rc -eq 137 ] && continue ;; esac
+  [ $rc -eq 0 ] && continue
+  if is_aircraft "$pid"; then failed=$((failed + 1)); else infrastructure_failed=1; fi
 done
 [ -n "$injector_pid" ] && kill -KILL "$injector_pid" 2>/dev/null && wait "$injector_pid" 2>/dev/null
 stop_all

@@ -8,8 +8,10 @@ The node publishes its topics under its own namespace (relative names: `state`, 
 with `-r __ns:=...`), and hears the swarm's shared topics in the parent namespace: each
 in-neighbour's `<swarm>/uavJ/broadcast` and the clock's `<swarm>/lockstep/tick` (or the recorder's
 `<swarm>/swarm/start` in real time). Its parameters are the scenario and its overrides
-(`scenario`, `id`, `aircraft`, `duration_s`, `trigger`, `avoidance`, `observer`), `mode` and
-`discovery_timeout_s`; `use_sim_time` makes the node's ROS clock follow `/clock` (the launcher sets
+(`scenario`, `id`, `aircraft`, `duration_s`, `trigger`, `avoidance`, `observer`), `mode`,
+`discovery_timeout_s` and `witnesses` (readers outside the run of every aircraft's acks, such as a
+test's witness: the aircraft announces readiness only once its ack writer has matched them too, so
+they hear every ack from step 0); `use_sim_time` makes the node's ROS clock follow `/clock` (the launcher sets
 it in lockstep; the clock it reads is reported in the timing diagnostics as `node_time_s`). The node
 only moves messages: the step itself is the `OnboardStack` (the ROS-free agent step as
 messages), the same object the in-process runner drives.
@@ -50,8 +52,8 @@ from ..lockstep import LockstepInbox, parse_tick
 from ..onboard import OnboardStack
 from ..scenario import Scenario, ScenarioError, add_arguments
 from ..topics import READY_STEP
-from .runtime import (EXIT_INVALID, LATCHED_QOS, SWARM_QOS, NodeSession, exit_process, flush, matched, node_main,
-                      parameter_argument, swarm_namespace, topic_in)
+from .runtime import (EXIT_INVALID, LATCHED_QOS, SWARM_QOS, NodeSession, add_witnesses_argument, check_witnesses,
+                      exit_process, flush, matched, node_main, parameter_argument, swarm_namespace, topic_in)
 
 REALTIME_LINGER_S = 0.5
 TOPIC_TYPES = {"state": wire.Odometry, "cmd": wire.Vector3Stamped, "diagnostics": wire.DiagnosticArray,
@@ -63,8 +65,10 @@ class InvalidRoute(ValueError):
 
 
 class AircraftProcess:
-    def __init__(self, session: NodeSession, scenario: Scenario, aircraft_id: str, mode: str, run_token: int = 0):
+    def __init__(self, session: NodeSession, scenario: Scenario, aircraft_id: str, mode: str, run_token: int = 0,
+                 witnesses: int = 0):
         self.session, self.scenario, self.id, self.mode, self.run_token = session, scenario, aircraft_id, mode, run_token
+        self.witnesses = witnesses
         node = session.node
         self.swarm = swarm_namespace(node.get_namespace(), aircraft_id)
         self.stack = None if scenario.flies_routes else self.onboard_stack()
@@ -116,17 +120,27 @@ class AircraftProcess:
     # -- discovery ----------------------------------------------------------------------------
     def required_matches(self) -> tuple[dict, dict]:
         """Every reader of this aircraft's topics (the recorder; out-neighbours for broadcasts; the
-        clock, or in real time the recorder, for acks) and every writer it listens to."""
+        clock, or in real time the recorder, and the run's witnesses for acks) and every writer it
+        listens to. Counted on the writer side: a writer sends only to the readers it has matched."""
         outs = len(self.scenario.out_neighbours(self.id))
-        need = {"state": 1, "cmd": 1, "diagnostics": 1, "broadcast": outs + 1, "ack": 1}
+        need = {"state": 1, "cmd": 1, "diagnostics": 1, "broadcast": outs + 1, "ack": 1 + self.witnesses}
         return {self.publishers[leaf]: n for leaf, n in need.items()}, {s: 1 for s in self.subscriptions}
 
     def wait_for_peers(self, timeout_s: float) -> None:
         pubs, subs = self.required_matches()
         if not self.session.spin_until(lambda: matched(pubs, subs), timeout_s):
             raise TimeoutError(f"{self.id}: peers not discovered within {timeout_s} s "
-                               f"(publishers {[p.get_subscription_count() for p in pubs]}, subscriptions {[s.get_publisher_count() for s in subs]})")
-        self.session.logger.debug(f"peers matched: {len(pubs)} publishers, {len(subs)} subscriptions")
+                               f"(readers matched per writer: {self.matched_readers()}, needed: {self.needed_readers(pubs)}; "
+                               f"writers matched per subscription: {[s.get_publisher_count() for s in subs]})")
+        self.session.logger.info(f"peers matched: readers per writer {self.matched_readers()}")
+
+    def needed_readers(self, pubs: dict) -> str:
+        return " ".join(f"{leaf}={pubs[p]}" for leaf, p in self.publishers.items())
+
+    def matched_readers(self) -> str:
+        """How many readers each of this aircraft's writers has matched ('state=1 cmd=1 ...'): the
+        writer side of discovery, which decides who is sent anything."""
+        return " ".join(f"{leaf}={p.get_subscription_count()}" for leaf, p in self.publishers.items())
 
     # -- lockstep -----------------------------------------------------------------------------
     def announce_ready(self) -> None:
@@ -169,8 +183,10 @@ class AircraftProcess:
 
     def node_clock(self) -> dict:
         """The node's ROS clock: simulated time from /clock with use_sim_time, else the system clock;
-        and the writers on the in-neighbours' broadcast topics that are not theirs."""
-        return {"node_time_s": self.session.node.get_clock().now().nanoseconds * 1e-9, "foreign_writers": self.foreign_writers()}
+        the writers on the in-neighbours' broadcast topics that are not theirs; and the readers
+        each of this aircraft's writers has matched."""
+        return {"node_time_s": self.session.node.get_clock().now().nanoseconds * 1e-9, "foreign_writers": self.foreign_writers(),
+                "matched_readers": self.matched_readers()}
 
     def foreign_writers(self) -> int:
         """Writers (by endpoint GID in the ROS graph) on a neighbour's broadcast topic other than
@@ -259,6 +275,7 @@ def add_aircraft_arguments(parser) -> None:
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="parameter mode")
     parser.add_argument("--discovery-timeout", type=float, default=60.0, help="parameter discovery_timeout_s (s)")
     parser.add_argument("--run-token", type=int, default=0, help="parameter run_token: the number this run's broadcasts carry (0: none)")
+    add_witnesses_argument(parser)
 
 
 def run(session: NodeSession, args, scenario: Scenario) -> int:
@@ -266,13 +283,15 @@ def run(session: NodeSession, args, scenario: Scenario) -> int:
     mode = session.parameter("mode", args.mode)
     timeout_s = session.parameter("discovery_timeout_s", float(args.discovery_timeout))
     run_token = session.parameter("run_token", int(args.run_token))
+    witnesses = session.parameter("witnesses", int(args.witnesses))
     try:
         scenario.spec(aircraft_id)
         if mode not in ("lockstep", "realtime"):
             raise ScenarioError("mode", mode, "lockstep or realtime")
         if not 0 <= run_token < 2**53:
             raise ScenarioError("run_token", run_token, "an integer in [0, 2^53) (0: none)")
-        process = AircraftProcess(session, scenario, aircraft_id, mode, run_token)
+        check_witnesses(witnesses)
+        process = AircraftProcess(session, scenario, aircraft_id, mode, run_token, witnesses)
     except (ScenarioError, ValueError) as err:
         session.logger.error(f"invalid input: {err}")
         return EXIT_INVALID

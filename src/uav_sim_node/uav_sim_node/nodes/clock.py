@@ -7,7 +7,9 @@ more than RECORDER_WINDOW_STEPS behind, and a tick past the last step to end the
 
 `/clock` is absolute, as ROS 2's time source reads it (remap it to run two swarms on one domain).
 It starts when every aircraft and the recorder announced readiness (an ack with step 2^64−1,
-sent once they discovered all their peers), so no message of step 0 meets an unmatched reader.
+sent once they discovered all their peers) and its tick writer has matched every aircraft, the
+recorder and the run's `witnesses` (parameter: readers outside the run, such as a test's witness),
+so no message of step 0 meets an unmatched reader.
 
 A dead or frozen aircraft does not stop the run: one that has not acknowledged a step
 `faults.lost_after_s` after its tick is declared lost (logged as a warning, marked in every later
@@ -20,9 +22,10 @@ import time
 
 from .. import codec, wire
 from ..lockstep import LostWatch, tick_data
-from ..scenario import add_arguments
+from ..scenario import ScenarioError, add_arguments
 from ..topics import READY_STEP
-from .runtime import SWARM_QOS, NodeSession, exit_process, flush, node_main
+from .runtime import (EXIT_INVALID, SWARM_QOS, NodeSession, add_witnesses_argument, check_witnesses, exit_process, flush,
+                      node_main)
 
 RECORDER = "recorder"
 RECORDER_WINDOW_STEPS = 10
@@ -34,8 +37,8 @@ recorder learns the last broadcast counts from the end tick and closes once it h
 
 
 class LockstepClock:
-    def __init__(self, session: NodeSession, scenario):
-        self.session, self.scenario = session, scenario
+    def __init__(self, session: NodeSession, scenario, witnesses: int = 0):
+        self.session, self.scenario, self.witnesses = session, scenario, witnesses
         node = session.node
         self.participants = (*scenario.ids, RECORDER)
         self.clock_publisher = node.create_publisher(wire.Clock, "/clock", SWARM_QOS)
@@ -96,11 +99,14 @@ class LockstepClock:
 
     def run(self, discovery_timeout_s: float) -> float:
         """Returns the wall time (s) from tick 0 to the last acknowledgement."""
-        n = len(self.scenario.ids)
+        tick_readers = len(self.participants) + self.witnesses
         if not self.session.spin_until(lambda: len(self.ready) == len(self.participants)
-                                       and self.tick_publisher.get_subscription_count() >= n + 1, discovery_timeout_s):
+                                       and self.tick_publisher.get_subscription_count() >= tick_readers, discovery_timeout_s):
             missing = sorted(set(self.participants) - self.ready)
-            raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'}")
+            raise TimeoutError(f"clock: not ready within {discovery_timeout_s} s: {', '.join(missing) or 'tick subscribers'} "
+                               f"(tick readers matched: {self.tick_publisher.get_subscription_count()} of {tick_readers})")
+        self.session.logger.info(f"starting: tick readers matched {self.tick_publisher.get_subscription_count()} "
+                                 f"(needed {tick_readers})")
         start = time.perf_counter()
         self.tick(0)
         self.session.spin_until(lambda: self.check_lost() or self.current > self.scenario.final_step)
@@ -112,11 +118,18 @@ class LockstepClock:
 def add_clock_arguments(parser) -> None:
     add_arguments(parser, required=False)
     parser.add_argument("--discovery-timeout", type=float, default=60.0, help="parameter discovery_timeout_s (s)")
+    add_witnesses_argument(parser)
 
 
 def run(session: NodeSession, args, scenario) -> int:
     timeout_s = session.parameter("discovery_timeout_s", float(args.discovery_timeout))
-    clock = LockstepClock(session, scenario)
+    witnesses = session.parameter("witnesses", int(args.witnesses))
+    try:
+        check_witnesses(witnesses)
+    except ScenarioError as err:
+        session.logger.error(f"invalid input: {err}")
+        return EXIT_INVALID
+    clock = LockstepClock(session, scenario, witnesses)
     wall = clock.run(timeout_s)
     steps = scenario.final_step
     lost = ", ".join(f"{a} at step {k}" for a, k in clock.watch.lost.items()) or "none"

@@ -39,6 +39,12 @@ from .runtime import (EXIT_FAILED, EXIT_INTERRUPTED, EXIT_INVALID, LATCHED_QOS, 
                       exit_process, flush, matched, node_main)
 
 REALTIME_SETTLE_S = 2.0
+REALTIME_PATIENCE_S = 5.0
+"""Real time: how long past the schedule's end (start + duration) the recorder waits for an
+aircraft's final diagnostics before it takes the aircraft as gone (a process that died: nothing
+of it will come) and closes without them. Under the launcher's settle time (10 s by default), so
+the recorder has closed before the launcher would stop it; far above a live aircraft's lateness
+on a loaded host (tens of ms)."""
 START_DELAY_S = 0.5
 """Real time: how far ahead of the last readiness the common start lies, for the start message
 to reach every aircraft."""
@@ -111,6 +117,7 @@ class Recorder:
         self.wall_last = 0.0
         self.finished_aircraft: set[str] = set()
         self.finished_at: float | None = None
+        self.schedule_end_s: float | None = None  # real time: wall clock (epoch s) of the last step
         self.subscriptions = []
         for topic, type_name in types.items():
             if topic in WRITTEN_HERE or (mode == "realtime" and topic == "/lockstep/tick"):
@@ -197,9 +204,16 @@ class Recorder:
         """Every aircraft's final diagnostics and all its states: they come from different
         writers, which DDS does not order, so the one does not imply the other. A state that
         never comes (lost in real time) holds the recorder up for REALTIME_SETTLE_S at most;
-        the loss shows in the statistics."""
+        the loss shows in the statistics. An aircraft silent REALTIME_PATIENCE_S past the
+        schedule's end has died: the others' flight is recorded whole, and its part ends where
+        it died."""
         if len(self.finished_aircraft) < len(self.scenario.ids):
-            return False
+            if time.time() < self.schedule_end_s + REALTIME_PATIENCE_S:
+                return False
+            silent = sorted(set(self.scenario.ids) - self.finished_aircraft)
+            self.session.logger.warning(f"no final diagnostics from {', '.join(silent)} within {REALTIME_PATIENCE_S:g} s "
+                                        "of the schedule's end: closing without them")
+            self.finished_aircraft.update(silent)
         self.finished_at = self.finished_at or time.monotonic()
         states = self.writer.counts
         return (all(states[self.names[f"/{a}/state"]] >= self.scenario.final_step + 1 for a in self.scenario.ids)
@@ -218,6 +232,7 @@ class Recorder:
         start = wire.start_message(time.time() + START_DELAY_S)
         self.start_publisher.publish(start)
         start_ns = wire.nanoseconds_of(start.stamp)
+        self.schedule_end_s = start_ns * 1e-9 + self.scenario.duration_s
         self.write("/swarm/start", start_ns, wire.serialize_message(start))
         self.write_markers(start_ns)
 

@@ -198,6 +198,19 @@ def topic_in(namespace: str, relative: str) -> str:
     return f"{namespace.rstrip('/')}/{relative}"
 
 
+def add_witnesses_argument(parser) -> None:
+    parser.add_argument("--witnesses", type=int, default=0,
+                        help="parameter witnesses: readers outside the run of every aircraft's acks and the clock's ticks "
+                             "(a test's witness, say) that the run waits for before step 0, as it waits for its own")
+
+
+def check_witnesses(witnesses: int) -> None:
+    from ..scenario import ScenarioError
+
+    if witnesses < 0:
+        raise ScenarioError("witnesses", witnesses, "a whole number of readers, 0 or more")
+
+
 def parameter_argument(argv: list[str], name: str) -> Optional[str]:
     """The value of `-p name:=value` (or `--param`) in the `--ros-args` sections of `argv`, the last one given."""
     value = None
