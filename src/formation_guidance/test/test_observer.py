@@ -207,24 +207,42 @@ def test_bad_measurement_is_rejected_and_changes_nothing():
 
 # --- behaviour on the point mass -------------------------------------------------------------
 
+# Regression pins, not derived bounds. Theorem 2 (paper 001) gives finite-time convergence of
+# Γ_x, Γ_v, Γ_w into a neighbourhood whose radius grows with the networks' approximation error ε*,
+# a constant the paper only assumes bounded; no number follows from it. The linearised loop of the
+# module docstring (s³ + κ₁s² + κ₂s + υ‖ϑ‖²) gives about 0.16 m/s² of steady Γ_w on these sinusoids,
+# but ignores the basis sweeping with the turn, which roughly doubles it. So the figures below are
+# what was measured (at 105aeb9), each pin about 15-25 % above it:
+# they record the behaviour and catch a change to it, and claim no more.
+PINNED_SETTLE_GAMMA_W_S = 5.0     # measured 3.9-4.0 s into Γ_w < 0.5 m/s²
+PINNED_SETTLE_GAMMA_V_S = 4.5     # measured 3.5-3.7 s into Γ_v < 0.2 m/s
+PINNED_SETTLE_GAMMA_X_S = 4.5     # measured 3.5-3.7 s into Γ_x < 5 mm
+PINNED_STEADY_GAMMA_W_MPS2 = 0.4  # measured ≤ 0.34 m/s² over 10-20 s (5 % of the 7 m/s² disturbance)
+PINNED_STEADY_GAMMA_V_MPS = 0.12  # measured ≤ 0.093 m/s
+PINNED_STEADY_GAMMA_X_M = 0.003   # measured ≤ 2.4 mm
+
+
 @pytest.mark.parametrize("aircraft", [1, 2, 3, 4])
-def test_fwnn_observer_converges_on_the_papers_disturbances(aircraft):
-    """Measured: Γ_w < 0.5 m/s² from 3.9-4.0 s on, Γ_v < 0.2 m/s and Γ_x < 5 mm from 3.5-3.7 s;
-    over 10-20 s Γ_w ≤ 0.34 m/s² (5 % of the 7 m/s² disturbance), Γ_v ≤ 0.093 m/s, Γ_x ≤ 2.4 mm."""
+def test_regression_pin_fwnn_observer_errors_on_the_papers_disturbances(aircraft):
+    """Records a measurement (see the pins above): the FWNN observer's settling times and steady
+    errors on the paper's four disturbances."""
     flight = paper_flight(FiniteTimeDisturbanceObserver, aircraft)
-    assert flight.settling_time_s(flight.gamma_w, 0.5) < 5.0
-    assert flight.settling_time_s(flight.gamma_v, 0.2) < 4.5
-    assert flight.settling_time_s(flight.gamma_x, 0.005) < 4.5
-    assert flight.steady_max(flight.gamma_w, 10.0) < 0.4
-    assert flight.steady_max(flight.gamma_v, 10.0) < 0.12
-    assert flight.steady_max(flight.gamma_x, 10.0) < 0.003
+    assert flight.settling_time_s(flight.gamma_w, 0.5) < PINNED_SETTLE_GAMMA_W_S
+    assert flight.settling_time_s(flight.gamma_v, 0.2) < PINNED_SETTLE_GAMMA_V_S
+    assert flight.settling_time_s(flight.gamma_x, 0.005) < PINNED_SETTLE_GAMMA_X_S
+    assert flight.steady_max(flight.gamma_w, 10.0) < PINNED_STEADY_GAMMA_W_MPS2
+    assert flight.steady_max(flight.gamma_v, 10.0) < PINNED_STEADY_GAMMA_V_MPS
+    assert flight.steady_max(flight.gamma_x, 10.0) < PINNED_STEADY_GAMMA_X_M
 
 
-def test_fwnn_settles_before_the_plain_network_observer():
-    """Fig. 10. At equal adaptation gain the FWNN observer's Γ_w settles below 0.5 m/s² earlier on
-    all four aircraft (measured 3.9-4.0 s against 4.3-4.7 s); the steady error is not smaller: the
-    plain network's is 0.28-0.29 m/s² against 0.29-0.34 m/s² (10-20 s), and at a 0.4 m/s² bound
-    aircraft 1 settles earlier with the plain network. The paper's clear advantage is not seen."""
+def test_fwnn_and_plain_network_observers_compared_at_equal_adaptation_gain_report_no_clear_advantage():
+    """Fig. 10's comparison, reported rather than asserted either way: which observer settles first
+    depends on the band (at 0.5 m/s² the FWNN on all four aircraft, measured 3.9-4.0 s against
+    4.3-4.7 s; at 0.4 m/s² aircraft 1 settles earlier with the plain network), and the plain
+    network's steady error is no larger (0.28-0.29 against 0.29-0.34 m/s²). The paper claims the
+    FWNN "significantly superior", with no figure; the tolerance stated here is a factor of 2 in
+    steady error, and what is asserted is what is seen: neither observer has that advantage on any
+    aircraft. Both converge: each settles into the 0.5 m/s² band within the FWNN's pin."""
     rows = []
     for aircraft in (1, 2, 3, 4):
         fwnn, plain = (paper_flight(cls, aircraft) for cls in (FiniteTimeDisturbanceObserver, NeuralNetworkObserver))
@@ -233,7 +251,8 @@ def test_fwnn_settles_before_the_plain_network_observer():
     table = "\n".join(f"aircraft {i}: settle(Γ_w<0.5) FWNN {tf:.2f} s, plain {tp:.2f} s; "
                       f"steady max Γ_w FWNN {sf:.3f}, plain {sp:.3f} m/s²" for i, tf, tp, sf, sp in rows)
     print("\n" + table)
-    assert all(tf < tp for _, tf, tp, _, _ in rows), table
+    assert all(max(tf, tp) < PINNED_SETTLE_GAMMA_W_S for _, tf, tp, _, _ in rows), table
+    assert all(0.5 < sf / sp < 2.0 for _, _, _, sf, sp in rows), table
 
 
 def test_zero_disturbance_gives_a_near_zero_estimate():
