@@ -6,11 +6,14 @@ What the issue asks of the scenario, checked on the recordings themselves (`uavs
 paper-000 numbers, `swarm_analysis.circular`):
 - the two runs agree to 1e-9 in every state, command and broadcast, and in their guidance
   diagnostics;
-- no collision, with a margin: every pair stays beyond SEPARATION_FLOOR_M, APFfCM's separation
-  floor without a lag term: min(d_x, T_tresh/R) (`apffcm.separation_floor_m` with τ_χ = 0), d_x
-  the dominance distance of the commanded fields, R the largest distance from the centre flown.
-  The 6-DOF course loop is second order and type 2 (no first-order τ_χ to put in the lag term);
-  the test requires the lag-free floor of the 6-DOF runs too, 17 times the Zagi's span;
+- no collision, with a margin, and the margin claimed is one number: APFfCM's separation floor
+  without a lag term, min(d_x, T_tresh/R) (`apffcm.separation_floor_m` with τ_χ = 0), d_x the
+  dominance distance of the commanded fields, R the largest distance from the centre flown. The
+  6-DOF course loop is second order and type 2 (no first-order τ_χ to put in the lag term); the
+  test requires the lag-free floor of the 6-DOF runs too. Here T_tresh/R binds (5000 m² over
+  about 208 m: 24 m, against d_x = 55.5 m), 16 times the 1.5 m collision distance (the Zagi's span);
+  the test asserts the separation flown against the floor, and the floor above the collision
+  distance (else the margin would be none);
 - the overtaking: uav1 starts behind uav2 (oriented T_prod < 0) and ends ahead of it (> 0),
   passing once, within the run;
 - all aircraft back on the orbit in the target order: at the end every aircraft within
@@ -93,8 +96,8 @@ def test_no_collision_with_the_stated_margin(stats, scenario):
     assert p.method == "apffcm"
     params = scenario.avoidance.circular(scenario.guidance.min_airspeed_mps, scenario.guidance.max_airspeed_mps).params
     largest_radius_m = scenario.formation.radius_m + p.max_path_error_m
-    floor = separation_floor_m(params, 0.0, largest_radius_m)
-    assert floor > 10.0 * 1.42  # ten Zagi spans: the margin claimed
+    floor = separation_floor_m(params, 0.0, largest_radius_m)  # the margin claimed (module docstring)
+    assert floor > scenario.safety_distance_m  # a floor at or below the collision distance is no margin
     assert stats.collisions == 0
     assert stats.min_separation_m >= floor, (stats.min_separation_m, floor)
 
