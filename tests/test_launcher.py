@@ -14,6 +14,7 @@ import time
 import pytest
 
 from conftest import BIN, DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir, run_swarm
+from waiting import wait_until
 from uav_sim_node.recording import read_metadata
 
 pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
@@ -78,12 +79,9 @@ def test_ctrl_c_stops_every_process_and_leaves_a_readable_recording(tmp_path, pr
     out = tmp_path / "runs"
     launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "600", "--out", out],
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (out.exists() and list(out.glob("*/logs/uav4.log"))):
-        time.sleep(0.2)
-    deadline = time.monotonic() + 120  # let the run get going: discovery, then steps
-    while time.monotonic() < deadline and sum(p.stat().st_size for p in out.glob("*/*.mcap")) < 300_000:
-        time.sleep(0.2)
+    # let the run get going: discovery, then steps, until the recorder has closed chunks on disk
+    wait_until(lambda: sum(p.stat().st_size for p in out.glob("*/*.mcap")) >= 300_000, 180, "300 kB of recording on disk",
+               seen=lambda: [(p.name, p.stat().st_size) for p in out.glob("*/*")])
     children = descendants(launcher.pid)
     roles = sorted(role for pid in children if (role := node_role(pid)))
     assert roles == ["aircraft"] * 4 + ["clock", "recorder"], roles
@@ -139,14 +137,13 @@ def test_stagger_starts_the_aircraft_that_far_apart_and_ctrl_c_during_it_starts_
                                    "--stagger", "4", "--out", tmp_path / "interrupted"], env=dds_env,
                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     seen.clear()
-    deadline = time.monotonic() + 60
-    while not seen and time.monotonic() < deadline:
-        aircraft_start_times(interrupted.pid, seen)
-        time.sleep(0.05)
+    wait_until(lambda: aircraft_start_times(interrupted.pid, seen) or seen, 60, "the first aircraft process to start")
     os.kill(interrupted.pid, signal.SIGINT)
     _, stderr = interrupted.communicate(timeout=60)
     assert interrupted.returncode == 130, stderr
-    assert len(seen) == 1, f"aircraft started after the Ctrl-C: {seen}"
+    # the launcher creates each aircraft's log as it forks it: what exists after its exit was started
+    started = sorted(p.name for p in (tmp_path / "interrupted").glob("*/logs/uav*.log"))
+    assert started == ["uav1.log"], f"aircraft started after the Ctrl-C: {started}"
 
 
 def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, processes, dds_env):
@@ -168,9 +165,9 @@ def test_realtime_run_reports_real_time_factor_and_deadline_misses(tmp_path, pro
         assert s["states"] == steps + 1 and s["broadcasts_sent"] == steps, aircraft
         assert s["broadcasts_lost"] == 0, aircraft
         misses = s["deadline_misses"]
-        assert isinstance(misses, int) and 0 <= misses <= steps + 1, aircraft
-        if s["max_lateness_s"] <= step_s:
-            assert misses == 0, (aircraft, s)  # a miss is a step more than one period late
+        assert isinstance(misses, int), aircraft
+        # a miss is a step more than one period late: there is one exactly when the latest step was
+        assert (misses > 0) == (s["max_lateness_s"] > step_s), (aircraft, s)
         if s["lateness_p50_s"] > step_s:
             assert misses >= (steps + 1) // 2, (aircraft, s)
         if s["lateness_p99_s"] <= step_s:
@@ -234,3 +231,32 @@ def test_a_process_that_exits_with_an_error_is_named_with_its_status(tmp_path, p
     for aircraft in ("uav1", "uav2", "uav3", "uav4"):
         assert re.search(rf"swarm\.sh: {aircraft} \(pid \d+\) exited with status 2 before the run ended", result.stderr), result.stderr
     assert "recorder (pid" not in result.stderr and "clock (pid" not in result.stderr, "stopped by the launcher, not failed"
+
+
+def test_an_aircraft_that_dies_in_a_real_time_run_is_lost_and_the_others_fly_to_the_end(tmp_path, processes, dds_env):
+    """uav3 SIGKILLed by hand once its real-time flight has begun: nothing waits for it (there is no
+    clock), the others take every step to the end, the recorder closes the run as completed with
+    all their states (it waits for uav3's final diagnostics REALTIME_PATIENCE_S past the schedule's
+    end, under the launcher's settle), and the launcher exits 1 naming uav3 and its signal."""
+    duration_s = 6.0
+    out = tmp_path / "runs"
+    launcher = processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--mode", "realtime", "--duration", str(duration_s),
+                                "--out", out], env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    logs = lambda: [p.read_text() for p in out.glob("*/logs/uav3.log")]  # noqa: E731
+    wait_until(lambda: any("realtime run of" in text for text in logs()), 180, "uav3 to begin its real-time flight",
+               seen=lambda: [text[-300:] for text in logs()])
+    victim = next(pid for pid in descendants(launcher.pid)
+                  if node_role(pid) == "aircraft" and "\0uav3\0" in open(f"/proc/{pid}/cmdline").read())
+    os.kill(victim, signal.SIGKILL)
+    stdout, stderr = launcher.communicate(timeout=120)
+    assert launcher.returncode == 1, stderr
+    assert f"uav3 (pid {victim}) killed by SIGKILL (status 137) before the run ended" in stderr, stderr
+    assert "ended early" not in stderr, stderr
+    run_dir = only_run_dir(out)
+    assert read_metadata(run_dir)["uavswarm.result"]["end"] == "completed"
+    stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", run_dir, "--json"], check=True, capture_output=True, text=True).stdout)
+    for aircraft, s in stats["aircraft"].items():
+        if aircraft == "uav3":
+            assert s["states"] < stats["steps"] + 1, s
+        else:
+            assert s["states"] == stats["steps"] + 1, (aircraft, s)

@@ -408,6 +408,11 @@ if compgen -G "$run_dir/*.mcap" >/dev/null && [ ! -e "$run_dir/metadata.yaml" ];
   echo "swarm.sh: the recorder did not close its file; recovering what it wrote" >&2
   "$PY" -m swarm_analysis.cli recover "$run_dir" >/dev/null
 fi
+if ! compgen -G "$run_dir/*.mcap" >/dev/null; then
+  echo "swarm.sh: nothing recorded: the run ended before the recorder had opened its file (see $run_dir/logs/)" >&2
+  [ $interrupted -eq 1 ] && exit 130
+  exit 1
+fi
 echo "recording: $run_dir"
 if ! "$PY" -m swarm_analysis.cli stats "$run_dir"; then
   echo "swarm.sh: the recording could not be summarised (see $run_dir/logs/)" >&2
