@@ -2,10 +2,15 @@
 swarm's `/<sender>/broadcast` (one of every kind `uav_sim_node.wire.broadcast_rejection` knows,
 `--copies` times each), then prints what it sent as JSON: reason → count.
 
-    python tests/foreign_writer.py --sender uav1 --subscribers 3 [--copies 3] [--linger S]
+    python tests/foreign_writer.py --sender uav1 --subscribers 3 --aircraft uav1,uav2,uav3,uav4 \
+        [--copies 3] [--seen-by uav2,uav3]
 
 It waits until `--subscribers` readers matched its writer (the sender's out-neighbours and the
-recorder), so every message reaches them, and until they acknowledged everything."""
+recorder), so every message reaches them, and until they acknowledged everything. It also reads
+every aircraft's acks and the clock's ticks, so a run launched with `--witnesses 1` starts only
+once those writers have matched it; and it stays in the ROS graph until each aircraft of
+`--seen-by` has published a timing diagnostics status counting it among the foreign writers
+(`foreign_writers` ≥ 1): heard, not assumed from a linger time."""
 from __future__ import annotations
 
 import argparse
@@ -37,13 +42,20 @@ def messages(sender: str) -> dict[str, wire.Odometry]:
             "foreign_orientation": zero_q, "foreign_stamp": odometry(t=1e6)}
 
 
+def timing_foreign_writers(msg) -> list[int]:
+    """The `foreign_writers` of every timing status in a DiagnosticArray."""
+    return [int(kv.value) for status in msg.status if status.name.endswith("/timing")
+            for kv in status.values if kv.key == "foreign_writers"]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser()
     parser.add_argument("--sender", required=True)
     parser.add_argument("--subscribers", type=int, required=True)
+    parser.add_argument("--aircraft", required=True, help="the run's roster, comma-separated: whose acks it reads")
     parser.add_argument("--copies", type=int, default=3)
-    parser.add_argument("--timeout", type=float, default=60.0)
-    parser.add_argument("--linger", type=float, default=0.0, help="stay this long after sending (s), visible in the ROS graph")
+    parser.add_argument("--timeout", type=float, default=120.0)
+    parser.add_argument("--seen-by", default="", help="aircraft (comma-separated) whose diagnostics must count it before it leaves")
     args = parser.parse_args()
     configure_environment()
     import rclpy
@@ -54,13 +66,26 @@ def main() -> int:
     node = rclpy.create_node("intruder")
     executor = EventsExecutor()
     executor.add_node(node)
+    witnessed = [node.create_subscription(wire.UInt64MultiArray, topic, lambda _m: None, SWARM_QOS)
+                 for topic in ["/lockstep/tick", *(f"/{a}/ack" for a in args.aircraft.split(","))]]
+    unseen = set(filter(None, args.seen_by.split(",")))
+    seen_by = [node.create_subscription(wire.DiagnosticArray, f"/{a}/diagnostics",
+                                        lambda m, a=a: unseen.discard(a) if any(n >= 1 for n in timing_foreign_writers(m)) else None,
+                                        SWARM_QOS) for a in sorted(unseen)]
     publisher = node.create_publisher(wire.Odometry, f"/{args.sender}/broadcast", SWARM_QOS)
     deadline = time.monotonic() + args.timeout
-    while publisher.get_subscription_count() < args.subscribers:
-        if time.monotonic() > deadline:
-            print(f"only {publisher.get_subscription_count()} readers matched", file=sys.stderr)
-            return 1
-        executor.spin_once(timeout_sec=0.05)
+
+    def spin_until(done, what: str) -> bool:
+        while not done():
+            if time.monotonic() > deadline:
+                print(f"waited {args.timeout:g} s for {what}", file=sys.stderr)
+                return False
+            executor.spin_once(timeout_sec=0.05)
+        return True
+
+    if not spin_until(lambda: publisher.get_subscription_count() >= args.subscribers,
+                      f"{args.subscribers} readers of its writer (matched: {publisher.get_subscription_count()})"):
+        return 1
     sent: dict[str, int] = {}
     for _ in range(args.copies):
         for kind, msg in messages(args.sender).items():
@@ -68,9 +93,9 @@ def main() -> int:
             sent[kind] = sent.get(kind, 0) + 1
     publisher.wait_for_all_acked(Duration(seconds=10.0))
     print(json.dumps(sent), flush=True)
-    end = time.monotonic() + args.linger
-    while time.monotonic() < end:
-        executor.spin_once(timeout_sec=0.05)
+    if not spin_until(lambda: not unseen, f"timing diagnostics counting it from {sorted(unseen)}"):
+        return 1
+    del witnessed, seen_by
     executor.shutdown()
     node.destroy_node()
     rclpy.shutdown()

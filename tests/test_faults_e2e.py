@@ -119,11 +119,13 @@ def test_a_killed_aircraft_is_declared_lost_and_the_others_finish(tmp_path, proc
 def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, dds_env):
     launcher = processes.start(["bash", HERE.parent / "ros_ws" / "launch" / "swarm.sh", "--scenario", DEFAULT_SCENARIO, "--mode", "lockstep",
                                 "--duration", "60", "--trigger", "periodic", "--out", tmp_path / "ls",
+                                "--witnesses", "1",  # the intruder reads the acks and ticks: the run starts once it is matched
                                 "--foreign", "warn"],  # the intruder is a foreign node on purpose: the preflight would refuse the domain
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # uav1's out-neighbours (ring of two in-neighbours: uav2, uav3) and the recorder
+    # uav1's out-neighbours (ring of two in-neighbours: uav2, uav3) and the recorder; it leaves once
+    # uav2's and uav3's timing diagnostics have counted it
     intruder = processes.start([sys.executable, HERE / "foreign_writer.py", "--sender", "uav1", "--subscribers", "3", "--copies", "3",
-                                "--linger", "3"],  # alive after step 0: the run's diagnostics see it
+                                "--aircraft", ",".join(IDS), "--seen-by", "uav2,uav3"],
                                env=dds_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     sent_out, sent_err = intruder.communicate(timeout=120)
     assert intruder.returncode == 0, sent_err
@@ -140,10 +142,10 @@ def test_malformed_and_foreign_broadcasts_are_all_rejected(tmp_path, processes, 
         assert rejected == expected, receiver
     for bystander in ("uav1", "uav4"):
         assert all(int(comm[bystander][f"rejected_{r}"]) == 0 for r in wire.BROADCAST_REJECTIONS)
-    # the ROS graph shows the intruder's writer while it lingers (whether it has gone before the run
-    # ends depends on the run's wall time, which the test does not control: not asserted)
-    seen = [int(s["foreign_writers"]) for s in statuses(run, "/timing")["uav2"]]
-    assert max(seen) == 1
+    # the ROS graph showed the intruder's writer, and nothing else foreign, while it stayed (whether it
+    # has gone before the run ends depends on the run's wall time, which the test does not control)
+    for receiver in ("uav2", "uav3"):
+        assert max(int(s["foreign_writers"]) for s in statuses(run, "/timing")[receiver]) == 1, receiver
     # the recorder keeps the run's own broadcasts only: the recording is the in-process run's, broadcasts included
     assert int(read_metadata(run)["uavswarm.result"]["foreign_broadcasts"]) == sum(expected.values())
     distributed, local = by_topic(run), by_topic(inprocess(tmp_path, "--duration", "60", "--trigger", "periodic"))
