@@ -8,9 +8,11 @@ What the issue asks of the scenario, checked on the recordings themselves:
 - no collision: every pair stays beyond r̲_ij = ε_min (r_i + r_j) = 9 m;
 - the obstacle is cleared: every aircraft stays beyond r̲_ik = ε_min (r_i + r_o) = 49.5 m;
 - after each formation change the tracking error |p − p_d| of every aircraft converges below
-  TRACKING_BOUND_M: on stage two before the obstacle and on stage three (CONVERGED_WINDOWS_S);
+  TRACKING_BOUND_M: on stage two before the obstacle and on stage three (`converged_windows_s`:
+  the settling time after a change is a measurement pinned, shared by both methods; the obstacle
+  band is derived);
 - the QP fallbacks are reported in the diagnostics, equal in both runs: APF-CBF's all in the
-  obstacle pass, the collision-cone filter's none at all;
+  obstacle pass (`obstacle_pass_s`, derived from the band), the collision-cone filter's none at all;
 - the dynamic trigger sends fewer broadcasts than one per step.
 """
 from __future__ import annotations
@@ -27,10 +29,43 @@ from uav_sim_node.scenario import load
 pytestmark = pytest.mark.dds
 IDS = ("uav1", "uav2", "uav3", "uav4")
 TRACKING_BOUND_M = 0.5
-CONVERGED_WINDOWS_S = {"apf_cbf": ((20.0, 28.0), (55.0, 100.0)), "cone_cbf": ((20.0, 23.0), (60.0, 100.0))}
-"""Stage two before the obstacle, and stage three. The collision-cone filter's obstacle row is active
-from 6.2 s before it (23.8 s: its activation range, not APF-CBF's 495 m band), and its pair rows
-bend the references of the shrinking square until 59 s (by 0.4 m at most)."""
+SETTLE_AFTER_CHANGE_S = 8.0
+"""A measurement, pinned (not derived): after each formation change (scenario stage_times_s, 10 s and
+40 s) the tracking error falls below TRACKING_BOUND_M within this time, for both methods, where no
+avoidance bends the reference. Measured: 6.5 s after the 10 s change on both, 3.6 s after the 40 s
+change with apf_cbf. The linear error loop of eq. 40 (ë + (Λ+Q)ė + (H+QΛ)e = 0, decay 1.25/s) from
+the change's velocity step alone would settle in about 4 s; the envelope's saturation during the step
+and the event-triggered coupling slow it, by an amount not derived here."""
+CONE_OBSTACLE_ROW_ON_S = 23.8
+"""Measured: the collision-cone filter's obstacle row is active from 6.2 s before the obstacle (its
+activation range, not APF-CBF's band)."""
+CONE_PAIR_ROWS_OFF_S = 59.0
+"""Measured: the collision-cone filter's pair rows bend the references of the shrinking square until
+59 s (by 0.4 m at most)."""
+
+
+def obstacle_pass_s(scenario) -> tuple[float, float]:
+    """When the formation is within the obstacle's potential band, APF-CBF's r̄_ik = ε_max (r_i + r_o)
+    = 495 m, along track: every slot offset is across track, so x(t) = x_0 + v t, and the band is
+    crossed from (x_o − x_0 − r̄)/v to (x_o − x_0 + r̄)/v: 27.5-32.5 s at 200 m/s."""
+    (obstacle,) = scenario.obstacles
+    avoidance, formation = scenario.avoidance, scenario.formation
+    band_m = avoidance.obstacle_margins.eps_max * (avoidance.aircraft_radius_m + obstacle.radius_m)
+    along_m, speed_mps = obstacle.center_m[0] - formation.start_m[0], formation.velocity_mps[0]
+    return (along_m - band_m) / speed_mps, (along_m + band_m) / speed_mps
+
+
+def converged_windows_s(scenario, method: str) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Stage two after its settling and before any avoidance bends the reference, and stage three
+    after its settling (and, with the cone filter, after its pair rows let go) to the end. One
+    settling time for both methods; only where each method's avoidance acts differs."""
+    _, second_change_s, third_change_s = scenario.formation.stage_times_s
+    if method == "apf_cbf":
+        avoidance_on_s, avoidance_off_s = obstacle_pass_s(scenario)[0], 0.0
+    else:
+        avoidance_on_s, avoidance_off_s = CONE_OBSTACLE_ROW_ON_S, CONE_PAIR_ROWS_OFF_S
+    return ((second_change_s + SETTLE_AFTER_CHANGE_S, avoidance_on_s),
+            (max(third_change_s + SETTLE_AFTER_CHANGE_S, avoidance_off_s), scenario.duration_s))
 
 
 @pytest.fixture(scope="module")
@@ -88,14 +123,17 @@ def test_no_collision_obstacle_cleared_and_tracking_converges(inprocess_run, sce
     for a in IDS:
         reference = scenario.desired_trajectory(a)
         errors = np.array([np.linalg.norm(x - reference.sample(t).position_m) for t, x in zip(times, positions[a])])
-        for start, end in CONVERGED_WINDOWS_S[method]:
+        for start, end in converged_windows_s(scenario, method):
             window = (times >= start) & (times <= end)
             assert errors[window].max() < TRACKING_BOUND_M, f"{a}: tracking error {errors[window].max():.2f} m on {start}-{end} s"
 
 
 def test_qp_outcomes_are_reported(inprocess_run, scenario, method):
-    """Counted in the diagnostics, consistent, and (as the README says) APF-CBF's fallbacks all fall
-    in the obstacle pass, none before 27 s, none after 35 s; the collision-cone filter has none."""
+    """Counted in the diagnostics, consistent, and APF-CBF's fallbacks all fall in the obstacle pass:
+    the obstacle's potential band, outside which the obstacle adds no row (`obstacle_pass_s`,
+    27.5-32.5 s), so none by the last status (1 Hz) before it and all by the first after it; the
+    collision-cone filter has none."""
+    pass_start_s, pass_end_s = obstacle_pass_s(scenario)
     statuses = guidance_statuses(inprocess_run)
     assert set(statuses) == set(IDS)
     for a, series in statuses.items():
@@ -103,9 +141,11 @@ def test_qp_outcomes_are_reported(inprocess_run, scenario, method):
         assert int(last["filter_steps"]) == scenario.final_step
         assert int(last["pass_throughs"]) + int(last["qp_solves"]) <= int(last["filter_steps"])
         assert 0 <= int(last["qp_fallbacks"]) <= int(last["qp_solves"])
+        before = [int(values["qp_fallbacks"]) for t, values in series if t <= pass_start_s]
+        after = [int(values["qp_fallbacks"]) for t, values in series if t >= pass_end_s]
         fallbacks = {round(t): int(values["qp_fallbacks"]) for t, values in series}
         if method == "cone_cbf":
             assert int(last["qp_fallbacks"]) == 0, (a, fallbacks)
         else:
-            assert fallbacks[27] == 0 and fallbacks[35] == int(last["qp_fallbacks"]), (a, fallbacks)
+            assert before[-1] == 0 and after[0] == int(last["qp_fallbacks"]), (a, fallbacks)
     assert int(statuses["uav2"][-1][1]["qp_solves"]) > 0  # uav2 corrected its reference around the obstacle
