@@ -10,9 +10,12 @@ every other (complete graph) and tracks its own reference (all pinned).
 What the paper's method does and does not guarantee, checked step by step (a runner hook reads
 the plants and every filter's counters at each step, so nothing rests on the diagnostics' 1 s
 resolution):
-- while no QP of an aircraft involved has fallen back, no pair comes within r̲_ij and no aircraft
-  within r̲_ik: a distance below its r̲ must follow a fallback of an aircraft involved (one of the
-  pair; the aircraft at the obstacle) at the same step or within EXCUSE_S before it, never after;
+- the envelope the safety property claims: every QP of the aircraft involved (one of the pair; the
+  aircraft at the obstacle) solved, none fallen back, over the time the aircraft takes to catch
+  up with its reference (`catch_up_s`, 3.0 s, derived from eq. 40's gains). Inside it no pair
+  comes within r̲_ij and no aircraft within r̲_ik, with no exception; a distance below r̲ lies
+  outside it (a fallback of an aircraft involved at the same step or within catch_up_s before),
+  and then it is counted and its depth reported, as a measurement, not passed as safe;
 - how deep a violation goes is not bounded by the method: once its QP has no solution the relaxed
   QP trades the barrier rows against the acceleration box, and in some crossings the aircraft
   come closer than their bodies' radii (r_i + r_j = 3 m; 1.7 m seen). The depth of each case is
@@ -37,8 +40,22 @@ IDS = ("uav1", "uav2", "uav3", "uav4")
 DURATION_S = 14.0
 SWITCH_S = 2.0
 OBSTACLE_X_M = 1600.0
-EXCUSE_S = 2.0
-"""A violation counts as explained by a fallback of an aircraft involved at most this long before it."""
+
+
+def catch_up_s(scenario, remaining: float = 0.05) -> float:
+    """How long a fallback's effect lasts in the aircraft's flight: the relaxed QP's reference is
+    what the aircraft then chases, and eq. 40's error loop ë + (Λ+Q)ė + (H+QΛ)e = 0 closes its lag
+    behind the reference as (ω₀/ω_d) e^{−σt} at worst, σ = (Λ+Q)/2, ω₀² = H + QΛ, ω_d² = ω₀² − σ²
+    (underdamped here: Λ = 0.5, H = 1, Q = 2 per s give σ = 1.25/s, ω₀ = 1.41, ω_d = 0.66 rad/s).
+    A violation more than this after the fallback, when the lag is down to `remaining` (5 %) of
+    it, is no longer the fallback's: (ln(ω₀/ω_d) + ln(1/remaining))/σ = 3.0 s. The slowest axis
+    of Λ, H, Q sets it."""
+    gains = scenario.guidance
+    surface, position, reaching = (np.asarray(v, float) for v in (gains.surface_per_s, gains.position_per_s2, gains.reaching_per_s))
+    sigma = (surface + reaching) / 2.0
+    omega_0 = np.sqrt(position + reaching * surface)
+    omega_d = np.sqrt(np.maximum(omega_0 ** 2 - sigma ** 2, 1e-12))
+    return float(np.max((np.log(omega_0 / omega_d) + np.log(1.0 / remaining)) / sigma))
 
 GRID_M = ((-20.0, -20.0), (-20.0, 20.0), (20.0, -20.0), (20.0, 20.0))
 offsets = st.tuples(st.floats(-8.0, 8.0), st.floats(-8.0, 8.0))
@@ -101,7 +118,7 @@ def test_apf_cbf_violates_a_minimum_distance_only_after_a_fallback(slots, permut
     flown = Flown(scenario)
     InProcessSwarm(scenario).run([flown])
     avoidance = scenario.avoidance
-    excuse_steps = round(EXCUSE_S / scenario.step_s)
+    excuse_steps = round(catch_up_s(scenario) / scenario.step_s)
     checks = []  # (what, aircraft involved, distances over the steps, minimum distance r̲, contact distance)
     for a, b in itertools.combinations(IDS, 2):
         checks.append((f"{a}-{b}", (a, b), np.linalg.norm(flown.positions[a] - flown.positions[b], axis=1),
@@ -114,14 +131,15 @@ def test_apf_cbf_violates_a_minimum_distance_only_after_a_fallback(slots, permut
     event("QP infeasible at some step (fallback)" if any(fallbacks.values()) else "every QP feasible")
     deepest = min((float(d.min() / minimum), what) for what, _, d, minimum, _ in checks)
     note(f"fallbacks {fallbacks}; deepest approach {deepest[0]:.3f} r̲ ({deepest[1]})")
-    violated = False
+    violations = 0
     for what, involved, distances, minimum_m, contact_m in checks:
         if distances.min() <= contact_m:
             event("bodies touched (d <= r_i + r_k)")
         for step in np.nonzero((distances < minimum_m) & np.concatenate([[True], distances[:-1] >= minimum_m]))[0]:
-            violated = True
+            violations += 1
             assert any(fell_back_before(flown, a, step, excuse_steps) for a in involved), \
                 f"{what} came within r̲ = {minimum_m:g} m at t = {step * scenario.step_s:.2f} s with no fallback of {involved} before"
-    if violated:
-        event("a minimum distance violated (after a fallback of an aircraft involved)")
+    if violations:
+        event(f"{violations} crossing(s) of r̲ in the case")
+        event("a minimum distance violated outside the envelope (within catch_up_s after a fallback of an aircraft involved)")
         event(f"deepest approach {np.floor(deepest[0] * 4) / 4:.2f}-{np.floor(deepest[0] * 4) / 4 + 0.25:.2f} r̲")
