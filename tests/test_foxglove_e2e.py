@@ -8,9 +8,15 @@ the server's `advertise`, subscribes to /uav1/state and /swarm/markers and waits
 message-data frame of each (opcode 1, subscription id, receive time, payload). The payload of
 /uav1/state must decode with rclpy.serialization to an Odometry with finite numbers, and be a
 message the recorder wrote, byte for byte; the channels carry the recorder's ros2msg schemas. The
-server listens on loopback only. The viewer joins at step 0 and the run still completes with every
-state recorded: it is no reader the run waits for. (The same test in real time, `--mode realtime`,
-passes too; one run keeps the default suite short.)
+server listens on loopback only. The run still completes with every state recorded: the viewer is
+no reader the run waits for.
+
+The run is in real time, where the bridge subscribes to everything as it starts, before the
+launcher starts the aircraft, so its readers are matched in the run's discovery and 10 s of flight
+(500 states) follow. In lockstep it subscribes only at the first /clock (so that it cannot stand in
+for a reader the run counts), and a 10 s lockstep run then lasts about 1.5 s of wall time: a race
+for the bridge's readers to be matched that a loaded host can lose. The test waits on data: it
+fails naming the topics no payload came on.
 """
 from __future__ import annotations
 
@@ -68,7 +74,11 @@ async def first_messages(url: str, timeout_s: float) -> tuple[dict, dict]:
     assert connection.selected_subprotocol in SUBPROTOCOLS
     channels, subscribed, payloads = {}, {}, {}
     while len(payloads) < len(WANTED):
-        frame = await asyncio.wait_for(connection.read_message(), max(0.1, deadline - loop.time()))
+        try:
+            frame = await asyncio.wait_for(connection.read_message(), max(0.1, deadline - loop.time()))
+        except asyncio.TimeoutError:
+            raise AssertionError(f"waited {timeout_s:g} s for a payload on {sorted(set(WANTED) - set(payloads))} "
+                                 f"(advertised: {sorted(channels)})") from None
         assert frame is not None, "the server closed the connection"
         if isinstance(frame, str):
             op = json.loads(frame)
@@ -87,7 +97,7 @@ async def first_messages(url: str, timeout_s: float) -> tuple[dict, dict]:
     return channels, payloads
 
 
-MODE, DURATION_S = "lockstep", 10.0
+MODE, DURATION_S = "realtime", 10.0
 
 
 def test_a_live_run_serves_decodable_cdr_messages_over_foxglove_websocket(processes, dds_env, tmp_path):
