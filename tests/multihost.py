@@ -33,6 +33,7 @@ from contextlib import ExitStack
 import yaml
 
 from netns import Hosts
+from waiting import wait_until
 from uav_sim_node.domain import claim, release
 
 REPO = Path(__file__).resolve().parents[1]
@@ -125,13 +126,6 @@ and more on a loaded machine. With the default, a cut longer than 5 s makes the 
 cut aircraft lost and go on without it."""
 
 
-def wait_for_line(path: Path, text: str, deadline_s: float) -> None:
-    """Until `text` appears in the file at `path` or the monotonic deadline passes (then the run
-    goes on, and what the witness missed shows in the test's counts)."""
-    while time.monotonic() < deadline_s and text not in path.read_text():
-        time.sleep(0.1)
-
-
 def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast", partition: Partition | None = None,
                      timeout_s: float = 240.0, discovery_timeout_s: float = 30.0, scenario: Path | None = None,
                      roster: list[str] | None = None) -> HostedRun:
@@ -172,22 +166,21 @@ def run_hosted_swarm(out: Path, duration_s: float, discovery: str = "multicast",
                                             *(["--aircraft", len(roster)] if roster else []),
                                             "--out", out / "witness.jsonl"], env=env_of["clock"], cwd=REPO, stdout=witness_log, stderr=witness_log)
             started = {}
-            # the clock last, once the witness hears every aircraft: with unicast peers discovery takes
-            # seconds, and a short run could otherwise end before the bystander matched them all
-            for service, argv in sorted(commands.items(), key=lambda item: item[0] == "clock"):
-                if service == "clock":
-                    wait_for_line(logs / "witness.log", "witnessing", deadline_s=time.monotonic() + discovery_timeout_s)
+            # The clock and the aircraft count the witness as a reader of their ticks and acks
+            # (--witnesses 1): the run starts only once their writers have matched it, so the
+            # bystander hears it from step 0 however long unicast discovery takes.
+            for service, argv in commands.items():
                 log = files.enter_context(open(logs / f"{service}.log", "w"))
-                extra = {"out": run_dir} if service == "recorder" else {}
+                extra = {"out": run_dir} if service == "recorder" else {"witnesses": 1}
                 started[service] = hosts.start(service, local_argv(argv, **overrides, **extra), env=env_of[service], cwd=REPO,
                                                stdout=log, stderr=log)
             result = HostedRun(run_dir, {}, [], logs)
             aircraft = [s for s in commands if s.startswith("uav")]
             deadline = time.monotonic() + timeout_s
-            while not all("started" in (logs / f"{a}.log").read_text() for a in aircraft):
-                if time.monotonic() > deadline or any(p.poll() is not None for p in started.values()):
-                    break
-                time.sleep(0.1)
+            wait_until(lambda: all("started" in (logs / f"{a}.log").read_text() for a in aircraft)
+                       or any(p.poll() is not None for p in started.values()),  # a process that ended: its exit code tells
+                       timeout_s, "every aircraft to start its run",
+                       seen=lambda: [a for a in aircraft if "started" not in (logs / f"{a}.log").read_text()])
             start = time.monotonic()
             if partition is not None:
                 time.sleep(max(0.0, partition.after_start_s - (time.monotonic() - start)))
