@@ -52,14 +52,44 @@ def test_counts_on_the_wire_equal_the_nodes_counters(comparison):
         assert r["delivery_ratio"] == 1.0, r
 
 
+def heard_position_error_bound_m(scenario, max_accel_mps2: float = 3.0 * 9.81) -> float:
+    """How far a neighbour's position as heard (the receivers' estimate) may be from where it is.
+    Between events T = w_p‖E_p‖² + w_v‖E_v‖² (+ a ŵ term ≥ 0) stays at or below the threshold, so
+    ‖E_p‖ ≤ √(threshold/w_p); the static threshold is fixed, the dynamic one never exceeds
+    max(u_adp(0), J/ν) (u̇ ≤ J − ν u while T ≥ 0). The minimum inter-event time may hold a fire
+    back for that long, over which the constant-velocity estimate drifts by ½ a t² at most (a
+    within the 3 g envelope of the default scenario's point mass)."""
+    p = scenario.communication.trigger.parameters()
+    threshold = p.threshold if hasattr(p, "threshold") else max(p.initial, p.j_gain / p.nu_per_s)
+    return (threshold / p.position_weight) ** 0.5 + 0.5 * max_accel_mps2 * p.min_inter_event_s ** 2
+
+
+def tracking_rms_allowance_m(scenario) -> float:
+    """How much an event trigger may add to an aircraft's tracking-error RMS over periodic sending.
+    The heard error ε of each neighbour enters the law (formation_guidance.tracking) only through
+    the consensus term k_c Σ_j w_ij (δ_i − δ̂_j), so the deviations obey, to first order,
+    δ' = −(k_p I + k_c L) δ + k_c W ε. −(k_p I + k_c L) is Metzler with row sums −k_p, so its
+    exponential is non-negative with row sums e^{−k_p t}: the peak gain from ε to δ is
+    k_c d/k_p (d = Σ_j w_ij = 2 on the default ring), and an RMS difference is at most the peak.
+    The inner velocity loops (k_v = 1/s, the autopilot's τ ≤ 2 s) lag this first-order model; a
+    second-order lag of damping ζ ≥ 0.33 (here ζ ≥ 1/(2√(τ (k_p + 2 k_c d))) = 0.44) has a peak
+    gain (1 + q)/(1 − q) ≤ 2 times its DC gain (q its overshoot), hence the factor 2. About
+    0.5 m for the dynamic trigger, against tracking errors of metres."""
+    g = scenario.guidance
+    in_degree = max(sum(w for _, w in edges) for edges in scenario.communication.in_edges.values())
+    return 2.0 * g.consensus_gain_per_s * in_degree * heard_position_error_bound_m(scenario) / g.position_gain_per_s
+
+
 def test_no_zeno_behaviour_and_no_loss_of_safety_or_tracking(comparison):
     scenario = load(DEFAULT_SCENARIO)
     rows = by_trigger(comparison[2])
     for trigger in ("static", "dynamic"):
-        minimum = load(DEFAULT_SCENARIO, trigger=trigger).communication.trigger.parameters().min_inter_event_s
+        triggered = load(DEFAULT_SCENARIO, trigger=trigger)
+        minimum = triggered.communication.trigger.parameters().min_inter_event_s
+        allowance_m = tracking_rms_allowance_m(triggered)
         for aircraft, r in rows[trigger].items():
             assert r["inter_event_min_s"] >= minimum - 1e-9 and r["inter_event_min_s"] > 0, r
-            assert r["tracking_rms_m"] <= 1.25 * rows["periodic"][aircraft]["tracking_rms_m"], r
+            assert r["tracking_rms_m"] <= rows["periodic"][aircraft]["tracking_rms_m"] + allowance_m, (r, allowance_m)
             assert r["min_separation_m"] > scenario.safety_distance_m and r["collisions"] == 0, r
 
 
