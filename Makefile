@@ -4,7 +4,9 @@
 #   make test   the whole test suite: all but the wall-clock tests on two workers (lockstep DDS runs
 #               are deterministic under load), then the DDS tests whose checks depend on wall-clock
 #               timing one at a time (marker wall_clock: their processes must not compete for cores)
-.PHONY: demo test
+#   make soak   the wall-clock phase 10 times over on a fresh clone of HEAD, failures counted per test
+#               (bench/soak.py, writes bench/results/soak.json; SOAK_REPEATS=N for another count)
+.PHONY: demo test soak
 
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
@@ -21,3 +23,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest -m "not wall_clock" -n 2 --dist loadscope; parallel=$$?; $(PY) -m pytest -m wall_clock; alone=$$?; \
 	  [ $$parallel -eq 0 ] && [ $$alone -eq 0 ]
+
+SOAK_REPEATS ?= 10
+soak: $(STAMP)
+	$(PY) bench/soak.py --repeats $(SOAK_REPEATS)

@@ -8,11 +8,11 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 import pytest
 
 from conftest import BIN, DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir, run_swarm
+from waiting import wait_until
 from test_launcher import node_role
 from uav_sim_node.domain import COUNT, FIRST_ID
 from uav_sim_node.nodes.preflight import ENCLAVE_FILES
@@ -55,8 +55,8 @@ def test_runs_default_to_localhost_discovery_and_a_domain_of_their_own(tmp_path,
     launchers = [processes.start(["bash", SWARM_SH, "--scenario", DEFAULT_SCENARIO, "--duration", "1", "--out", tmp_path / f"runs{i}"],
                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(2)]
     environments = {}
-    deadline = time.monotonic() + 60
-    while len(environments) < 2 and time.monotonic() < deadline:
+
+    def read_aircraft_environments() -> bool:
         for i, launcher in enumerate(launchers):
             for pid in descendants(launcher.pid):
                 if i not in environments and node_role(pid) == "aircraft":
@@ -65,7 +65,9 @@ def test_runs_default_to_localhost_discovery_and_a_domain_of_their_own(tmp_path,
                     except OSError:
                         continue
                     environments[i] = dict(item.decode().split("=", 1) for item in raw if b"=" in item)
-        time.sleep(0.1)
+        return len(environments) == 2
+
+    wait_until(read_aircraft_environments, 60, "an aircraft process of each launcher", seen=lambda: sorted(environments))
     for launcher in launchers:
         _out, err = launcher.communicate(timeout=120)
         assert launcher.returncode == 0, err

@@ -18,6 +18,7 @@ import time
 import pytest
 
 from conftest import DEFAULT_SCENARIO
+from waiting import wait_until
 from uav_sim_node.recording import read_metadata
 
 pytestmark = [pytest.mark.dds, pytest.mark.wall_clock]
@@ -77,10 +78,8 @@ def test_a_signalled_recorder_always_records_how_it_ended(tmp_path, dds_env, pro
         out = tmp_path / f"run{run}"
         recorder = processes.start([sys.executable, "-m", "uav_sim_node.nodes.recorder", "--scenario", DEFAULT_SCENARIO, "--out", out],
                                    env=dds_env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not list(out.glob("*.mcap")):  # its node and file exist
-            time.sleep(0.05)
-        time.sleep(rng.uniform(0.0, 1.5))
+        wait_until(lambda: list(out.glob("*.mcap")), 60, "the recorder's file")  # its node and file exist
+        time.sleep(rng.uniform(0.0, 1.5))  # the stimulus: a signal at a random moment of its wait, not a synchronisation
         os.kill(recorder.pid, signum)
         _out, err = recorder.communicate(timeout=30)
         assert recorder.returncode == 130, err
