@@ -15,6 +15,7 @@ waits for before step 0: `swarm.sh --witnesses 1`, so it hears every ack from th
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import signal
@@ -26,7 +27,7 @@ import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from conftest import DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir
+from conftest import BIN, DEFAULT_SCENARIO, SWARM_SH, descendants, only_run_dir
 from test_launcher import node_role
 from waiting import wait_until
 from witness import WITNESSING, ack_steps, latest_tick, read, sent_counts
@@ -143,7 +144,11 @@ def test_an_aircraft_killed_from_outside_is_lost_and_the_others_fly_to_the_end(t
         else:  # flew to t = 40 s, and everything it sent is recorded
             assert len(states) == sent[aircraft]["states"] == steps + 1, (aircraft, len(states), sent)
             assert len(counts.get(f"/{aircraft}/broadcast", [])) == sent[aircraft]["broadcasts"] > 0, aircraft
-    assert "uav4" in stdout  # the summary
+    # the summary counts no loss: uav3's counter is from its last diagnostics, and what it sent
+    # after them is on neither side
+    stats = json.loads(subprocess.run([BIN / "uavswarm", "stats", run_dir, "--json"], check=True, capture_output=True, text=True).stdout)
+    assert {a: s["broadcasts_lost"] for a, s in stats["aircraft"].items()} == dict.fromkeys(IDS, 0), stats["aircraft"]
+    assert "uav4" in stdout
 
 
 def test_killed_recorder_loses_at_most_the_chunk_it_was_filling(tmp_path, processes, dds_env):

@@ -176,16 +176,27 @@ def obstacle_margins(scenario) -> list[ObstacleMargins]:
                             None if a is None else a.obstacle_reach_m(o.radius_m)) for o in scenario.obstacles]
 
 
+def recorded_up_to(stamps_s, t_s: float) -> int:
+    """How many of the recorded broadcasts (stamps in s) were sent by `t_s`. The sent count is the
+    aircraft's counter in its last diagnostics (step k): what it sent after them (an aircraft that
+    died before its last step) is on neither side of the difference."""
+    return sum(1 for t in stamps_s if t <= t_s)
+
+
 def aircraft_stats(recording: Recording, aircraft: str, path: Optional[FlownPath], avoided: AvoidanceMetrics) -> AircraftStats:
     comm = recording.diagnostics.get(f"{aircraft}/event_comm", {})
     timing = recording.diagnostics.get(f"{aircraft}/timing", {})
     guidance = recording.diagnostics.get(f"{aircraft}/guidance", {})
     recorded = recording.counts.get(f"/{aircraft}/broadcast", 0)
     sent = _int(comm.get("events"))
+    counted_to_step = _int(timing.get("step"))
+    lost = None if sent is None else sent - (recorded if counted_to_step is None else
+                                             recorded_up_to(recording.broadcast_stamps.get(aircraft, []),
+                                                            (counted_to_step + 0.5) * recording.scenario.step_s))
     iet_min, iet_median = inter_event(recording.broadcast_stamps.get(aircraft, []))
     rms, final = tracking_errors(path) if path is not None else (None, None)
     return AircraftStats(
-        broadcasts=recorded, broadcasts_sent=sent, broadcasts_lost=None if sent is None else sent - recorded,
+        broadcasts=recorded, broadcasts_sent=sent, broadcasts_lost=lost,
         broadcast_rate_hz=recorded / recording.scenario.duration_s, inter_event_min_s=iet_min, inter_event_median_s=iet_median,
         states=recording.counts.get(f"/{aircraft}/state", 0), rejected=sum(int(v) for k, v in comm.items() if k.startswith("rejected_")),
         deadline_misses=_int(timing.get("deadline_misses")), **{k: _float(timing.get(k)) for k in TIMING_KEYS},
