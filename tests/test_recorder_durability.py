@@ -113,12 +113,14 @@ def test_an_aircraft_killed_from_outside_is_lost_and_the_others_fly_to_the_end(t
     victim = pid_of(launcher, "aircraft", "uav3")
     os.kill(victim, signal.SIGKILL)
     stdout, stderr = launcher.communicate(timeout=300)
-    witness.communicate(timeout=60)  # it ends by itself: every survivor's last ack, uav3 marked lost, the end tick
-    assert witness.returncode == 0
-    sent = sent_counts(read(heard), IDS)
     assert launcher.returncode == 1, stderr
     assert f"uav3 (pid {victim}) killed by SIGKILL (status 137) before the run ended" in stderr, stderr
     assert "1 aircraft process(es) failed" in stderr and "ended early" not in stderr, stderr
+    # the witness ends by itself once it has heard every survivor's last ack, uav3 marked lost and the end tick
+    wait_until(lambda: witness.poll() is not None, 60, "the witness to hear the end of the run",
+               seen=lambda: sent_counts(read(heard), IDS))
+    assert witness.returncode == 0
+    sent = sent_counts(read(heard), IDS)
     run_dir = only_run_dir(out)
     assert "uav3 is lost to the run; the others fly on" in (run_dir / "logs" / "launcher.log").read_text()
     assert "lost aircraft: uav3 at step" in (run_dir / "logs" / "clock.log").read_text()
