@@ -32,18 +32,35 @@ claimed for it alone, and tests/test_discovery_hygiene.py probes on purpose (`--
 LOG_TAIL_LINES = 25
 
 
+def log_tails(root: Path) -> list[tuple[str, str]]:
+    """(name, last lines) of every process log under `root`: the aircraft's name the readers each
+    of their writers had matched, the clock's its tick readers, the launcher's how each process ended."""
+    out = []
+    for log in sorted(Path(root).rglob("*.log")):
+        lines = log.read_text(errors="replace").splitlines()[-LOG_TAIL_LINES:]
+        out.append((f"{log.relative_to(root)} (last {len(lines)} lines)", "\n".join(lines)))
+    return out
+
+
+def run_roots(item) -> list[Path]:
+    """Where a test's runs wrote their logs: its tmp_path, and the run directories its fixtures
+    made (module-scoped recorded runs live under a directory of their own)."""
+    roots = []
+    for value in getattr(item, "funcargs", {}).values():
+        for candidate in (value if isinstance(value, tuple) else (value,)):
+            if isinstance(candidate, Path) and candidate.is_dir() and candidate not in roots:
+                roots.append(candidate)
+    return roots
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
-    """A failing DDS test explains itself: the report gets the tail of every process log its runs
-    wrote under the test's tmp_path (the aircraft's logs name the readers each writer had matched,
-    the clock's its tick readers, the launcher's how each process ended)."""
+    """A failing DDS test explains itself: its report gets the tails of its runs' process logs."""
     outcome = yield
     report = outcome.get_result()
-    tmp_path = item.funcargs.get("tmp_path") if hasattr(item, "funcargs") else None
-    if report.failed and report.when in ("setup", "call") and item.get_closest_marker("dds") and tmp_path is not None:
-        for log in sorted(Path(tmp_path).rglob("*.log")):
-            lines = log.read_text(errors="replace").splitlines()[-LOG_TAIL_LINES:]
-            report.sections.append((f"{log.relative_to(tmp_path)} (last {len(lines)} lines)", "\n".join(lines)))
+    if report.failed and report.when in ("setup", "call") and item.get_closest_marker("dds"):
+        for root in run_roots(item):
+            report.sections.extend(log_tails(root))
 
 
 @pytest.fixture
@@ -129,7 +146,7 @@ def recorded_swarm_run(out: Path, *args, timeout: float = 300) -> tuple[Path, su
     finally:
         procs.cleanup()
         release(domain)
-    assert result.returncode == 0, result.stderr + result.stdout
+    assert result.returncode == 0, "\n".join([result.stderr + result.stdout, *(f"--- {name}\n{tail}" for name, tail in log_tails(out))])
     return only_run_dir(out), result
 
 
