@@ -370,10 +370,10 @@ reap_ended() {  # wait for (and so learn the status of) every process of the run
 while [ $interrupted -eq 0 ]; do
   reap_ended
   alive=0 finishing=0 flying=0
+  for pid in "${aircraft_pids[@]}"; do kill -0 "$pid" 2>/dev/null && flying=$((flying + 1)); done
   for pid in "${watched[@]}"; do
     kill -0 "$pid" 2>/dev/null || continue
     alive=$((alive + 1))
-    is_aircraft "$pid" && flying=$((flying + 1))
     if [ -n "$first_exit" ] && [ -z "${completed[$pid]:-}" ]; then
       if completed_run "$pid"; then completed[$pid]=1; else finishing=$((finishing + 1)); fi
     fi
