@@ -11,6 +11,8 @@
   collision-cone barrier within the aircraft's acceleration envelope (`cone_cbf`), which stays
   feasible at 200 m/s where the paper's first-order barrier does not; `compared_barriers`: the
   barriers it was chosen against (C3BF, the acceleration-bounded braking barrier).
+- `layers`: altitude layers over committed references (`layered`), whose safety does not read the
+  link: every aircraft plans every aircraft's reference from the scenario and the plan is certified.
 - `apffcm`: paper 000's rotational potential field for overtaking on a circular orbit (APFfCM) and
   its standard-APF baseline.
 - `config`: the scenario's `collision_avoidance:` and `obstacles:` sections, which build Algorithm 1.
@@ -24,6 +26,8 @@ from .cone_correction import AccelerationQP, ConeReferenceCorrection, MovingSphe
 from .config import METHODS, AvoidanceConfig, ObstacleConfig, unfiltered_correction
 from .correction import CorrectedReference, OwnState, PassThroughFilter, ReferenceCorrection
 from .envelope import AccelerationEnvelope, wind_axes
+from .layers import (DesiredTracks, LayerCertificateError, LayeredReferenceCorrection, LayerPlan, LayerSettings, LayerStatus,
+                     layer_altitudes, move_times_s, plan_layers, vertical_acceleration)
 from .potentials import (SafetyMargins, Spheres, firas_gradient, firas_potential, log_potential,
                          log_potential_gradient)
 from .safety_qp import (BarrierSettings, FilterStatus, ReferenceLimits, SafetyFilter, VelocityQP, barrier,
@@ -35,6 +39,8 @@ __all__ = [
     "BarrierRows", "CollisionCone", "ConeSettings", "closest_approach", "BrakingBarrier", "TayalCone",
     "AccelerationQP", "ConeReferenceCorrection", "MovingSpheres", "ReturnGains", "SafetyEnvelope", "OwnState",
     "AccelerationEnvelope", "wind_axes",
+    "DesiredTracks", "LayerCertificateError", "LayeredReferenceCorrection", "LayerPlan", "LayerSettings", "LayerStatus",
+    "layer_altitudes", "move_times_s", "plan_layers", "vertical_acceleration",
     "METHODS", "AvoidanceConfig", "ObstacleConfig", "unfiltered_correction",
     "ApfFilter", "BarrierSettings", "CorrectedReference", "PassThroughFilter", "ReferenceCorrection", "FilterStatus",
     "ReferenceLimits", "SafetyFilter", "SafetyMargins", "Spheres", "VelocityQP", "barrier", "barrier_gradient",

@@ -11,6 +11,7 @@
       apf_cbf: {pair_delta: 0.3, obstacle_delta: 0.1, decay_rate_per_s: 1.0}
       apf: {gain_m4ps: 2.0e8}
       cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0}
+      layered: {lag_allowance_m: 3.0}  # altitude layers over committed references (`layers`)
 
     collision_avoidance:              # paper 000, for guidance.type circular_formation
       method: apffcm                  # apffcm (Sub-algorithms 1-4 with (5)/(6)) or standard_apf (its Fig. 1 baseline)
@@ -35,6 +36,7 @@ from .apf import ApfFilter
 from .apffcm import Apffcm, CircularAvoidanceParams, RotationalAvoidance, StandardApf
 from .collision_cone import CollisionCone, ConeSettings
 from .cone_correction import ConeReferenceCorrection, ReturnGains, SafetyEnvelope
+from .layers import LayerSettings
 from .correction import PassThroughFilter, ReferenceCorrection
 from .potentials import SafetyMargins
 from .safety_qp import BarrierSettings, ReferenceLimits, SafetyFilter
@@ -48,9 +50,9 @@ class Config(BaseModel):
 
 
 Vector3 = Annotated[tuple[float, float, float], Strict(False)]
-Method = Literal["apf_cbf", "apf", "cone_cbf", "apffcm", "standard_apf", "none"]
+Method = Literal["apf_cbf", "apf", "cone_cbf", "layered", "apffcm", "standard_apf", "none"]
 METHODS: tuple[str, ...] = get_args(Method)
-REFERENCE_CORRECTIONS: tuple[str, ...] = ("apf_cbf", "apf", "cone_cbf")
+REFERENCE_CORRECTIONS: tuple[str, ...] = ("apf_cbf", "apf", "cone_cbf", "layered")
 """Paper 001's family: Algorithm 1 corrects the reference the sliding-mode guidance tracks."""
 CIRCULAR_METHODS: tuple[str, ...] = ("apffcm", "standard_apf")
 """Paper 000's family: course and speed on top of the circular formation's orbit following."""
@@ -122,6 +124,31 @@ class ConeCbfConfig(Config):
     keep_rate_per_s: float = Field(4.0, gt=0.0, description="γ of the barrier's keep side (1/s)")
 
 
+class LayeredConfig(Config):
+    """Altitude layers over committed references (`layers`): its envelope, stated in that module,
+    does not include the link; the plan is certified at start-up."""
+
+    reference_fraction: float = Field(0.8, gt=0.0, le=1.0, description="f: the part of the acceleration envelope the reference "
+                                                                         "may use (checked every step)")
+    lag_allowance_m: float = Field(ge=0.0, description="e: how far every aircraft may lag behind its corrected reference (m)")
+    sampling_allowance_m: float = Field(0.5, ge=0.0, description="b: the motion between samples (m)")
+    layer_tolerance_m: float = Field(0.25, ge=0.0, description="ε_z: how close to its layer an engaged reference is (m)")
+    climb_mps2: float = Field(8.0, gt=0.0, description="a_up: the vertical law's largest upward acceleration (m/s²)")
+    descent_mps2: float = Field(4.0, gt=0.0, description="a_down: its largest downward acceleration (m/s²)")
+    vertical_speed_mps: float = Field(30.0, gt=0.0, description="w_max: its largest vertical speed (m/s)")
+    settle_per_s: float = Field(2.0, gt=0.0, description="its final approach rate ε̇ = −k ε (1/s)")
+    along_accel_mps2: float = Field(8.0, gt=0.0, description="a_acc: the horizontal reference's largest along-track acceleration (m/s²)")
+    along_decel_mps2: float = Field(3.0, gt=0.0, description="a_dec: its largest along-track deceleration (m/s²)")
+    lateral_mps2: float = Field(15.0, gt=0.0, description="a_lat: its largest lateral acceleration (m/s²)")
+    return_position_per_s2: float = Field(1.0, gt=0.0, description="k_p of the return to p_d (1/s²)")
+    return_velocity_per_s: float = Field(2.0, gt=0.0, description="k_v of the return to p_d (1/s)")
+    lookahead_s: Optional[float] = Field(None, gt=0.0, description="T: how long before an encounter an aircraft is on its layer "
+                                                                   "(s; default: the vertical law's move time, per aircraft)")
+
+    def settings(self) -> LayerSettings:
+        return LayerSettings(**self.model_dump(exclude={"reference_fraction"}))
+
+
 class StandardApfConfig(Config):
     """Paper 000's baseline (its Fig. 1, the algorithm of its ref. [20]): the rotated FIRAS repulsion
     R(λ)(−∇U) + η f^VF on both aircraft of every pair within d_o (`apffcm.StandardApf`)."""
@@ -164,6 +191,7 @@ class AvoidanceConfig(Config):
     apf_cbf: Optional[ApfCbfConfig] = Field(None, description="the APF-CBF safety QP of paper 001 §3.2")
     apf: Optional[ApfConfig] = Field(None, description="the plain APF baseline of paper 001 Fig. 12-13")
     cone_cbf: Optional[ConeCbfConfig] = Field(None, description="the collision-cone barrier on the reference's acceleration")
+    layered: Optional[LayeredConfig] = Field(None, description="altitude layers over committed references")
     apffcm: Optional[ApffcmConfig] = Field(None, description="paper 000's APFfCM for the circular formation")
     standard_apf: Optional[StandardApfConfig] = Field(None, description="paper 000's standard rotational APF (its Fig. 1)")
 
@@ -240,8 +268,14 @@ class AvoidanceConfig(Config):
 
     @property
     def decides_acceleration(self) -> bool:
-        """The method corrects the reference at the acceleration level, protecting its neighbours'
-        corrected references: they must be shared exactly while corrected."""
+        """The method corrects the reference at the acceleration level: it reads the aircraft's
+        acceleration envelope and the next desired sample."""
+        return self.method in ("cone_cbf", "layered")
+
+    @property
+    def shares_references(self) -> bool:
+        """The method protects its neighbours' corrected references as predicted from their
+        broadcasts: they must be shared exactly while corrected (the layers compute them instead)."""
         return self.method == "cone_cbf"
 
     def build(self, step_s: float, initial_velocity_mps, neighbour_count: int, obstacle_count: int):
@@ -253,6 +287,9 @@ class AvoidanceConfig(Config):
                              "for Algorithm 1")
         if self.method == "cone_cbf":
             return self._cone(step_s, neighbour_count + obstacle_count)
+        if self.method == "layered":
+            raise ValueError("method = 'layered': its references are planned for the whole scenario at once "
+                             "(uav_sim_node.agent.layer_plan), not built per aircraft")
         limits = self.reference_limits.limits(step_s)
         if self.method == "apf_cbf":
             p = self.apf_cbf

@@ -3,6 +3,7 @@ observers built from them.
 
     formation: {type: orbit, center_m, radius_m, airspeed_mps, direction, slots_deg}
              | {type: formation_change, start_m, velocity_mps, stage_times_s, time_constant_s, offsets_m}
+             | {type: straight_legs, legs: {uavK: {start_m, velocity_mps}}}   each aircraft on its own line
              | {type: planned_routes}                  the planner's routes (paper 002)
     guidance:  {type: reference_tracking, <gains>}
              | {type: sliding_mode, surface_per_s, position_per_s2, reaching_per_s, observer: {...}}
@@ -21,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, Strict, field_validator, mode
 from .observer import FiniteTimeDisturbanceObserver, NeuralNetworkObserver, ObserverGains
 from .path_following import VectorFieldGains
 from .phase_spacing import PhaseSpacing
-from .references import FormationChangeReference, OrbitReference, Reference
+from .references import FormationChangeReference, LineReference, OrbitReference, Reference
 from .sliding_mode import SlidingModeGains, SlidingModeTracker
 from .tracking import TrackingGains
 
@@ -136,6 +137,46 @@ class FormationChangeConfig(Config):
                                         self.time_constant_s)
 
 
+class LegConfig(Config):
+    start_m: Vector3 = Field(description="where the aircraft's desired position is at t = 0 (ENU, m)")
+    velocity_mps: Vector3 = Field(description="its constant velocity (ENU, m/s), not zero: a fixed-wing cannot hover")
+
+    @field_validator("velocity_mps")
+    @classmethod
+    def _moving(cls, velocity):
+        if math.hypot(*velocity) == 0.0:
+            raise ValueError("a non-zero velocity (a fixed-wing cannot hover)")
+        return velocity
+
+
+class StraightLegsConfig(Config):
+    """Every aircraft on a straight leg of its own at constant velocity (`references.LineReference`):
+    crossings, head-on and overtaking encounters in the ground frame, at each aircraft's speed."""
+
+    type: Literal["straight_legs"]
+    legs: dict[str, LegConfig] = Field(description="per aircraft id, its leg")
+
+    @field_validator("legs")
+    @classmethod
+    def _legs_of_aircraft(cls, legs):
+        for aircraft_id in legs:
+            if not AIRCRAFT_ID.match(aircraft_id):
+                raise ValueError(f"{aircraft_id}: expected legs under an aircraft id uavK")
+        return legs
+
+    @property
+    def speed_mps(self) -> float:
+        """The fastest leg's speed."""
+        return max(math.hypot(*leg.velocity_mps) for leg in self.legs.values())
+
+    def slot_phase_rad(self, _index: int, _count: int) -> float:
+        return 0.0
+
+    def desired_trajectory(self, aircraft_id: str, _index: int = 0, _count: int = 0) -> Reference:
+        leg = self.legs[aircraft_id]
+        return LineReference(tuple(leg.start_m), tuple(leg.velocity_mps))
+
+
 class PlannedRoutesConfig(Config):
     """Paper 002: every aircraft flies the route the planner plans for it (the `planner:`
     section), p_d(t) being that route at the aircraft's airspeed from its departure. The scenario
@@ -147,7 +188,7 @@ class PlannedRoutesConfig(Config):
         return 0.0
 
 
-Formation = Annotated[Union[OrbitConfig, FormationChangeConfig, PlannedRoutesConfig], Field(discriminator="type")]
+Formation = Annotated[Union[OrbitConfig, FormationChangeConfig, StraightLegsConfig, PlannedRoutesConfig], Field(discriminator="type")]
 
 
 # ----------------------------------------------------------------------------- guidance

@@ -39,8 +39,9 @@ class FormationGuidance:
     """neighbour_shares: the part of each pair's barrier this aircraft takes (½ when the neighbour
     hears it too, else 1). observer: None for a controller without disturbance estimate (ŵ = 0).
     sampled_errors: eq. 40 on the own errors of the last broadcast (see the module docstring).
-    protects_references: the correction is the acceleration-level one, which needs the aircraft's
-    acceleration envelope and protects the neighbours' corrected references: each is its desired
+    reads_envelope: the correction decides the acceleration: it reads the aircraft's acceleration
+    envelope and the step's feed-forward from the next desired sample.
+    protects_references: the correction protects the neighbours' corrected references: each is its desired
     trajectory plus the correction it last broadcast, predicted forward by the return law
     (`predicted_correction`; every aircraft of a scenario runs the same filter settings), and the
     aircraft broadcasts whenever its correction departs from that prediction by more than the
@@ -49,7 +50,7 @@ class FormationGuidance:
     def __init__(self, plant, reference: Reference, neighbour_references: Mapping[str, Reference],
                  neighbour_weights: Mapping[str, float], neighbour_shares: Mapping[str, float], neighbour_radius_m: float,
                  tracker: SlidingModeTracker, correction, obstacles: Spheres, observer, step_s: float,
-                 sampled_errors: bool = False, protects_references: bool = False):
+                 sampled_errors: bool = False, reads_envelope: bool = False, protects_references: bool = False):
         self.plant = plant
         self.reference = reference
         self.neighbour_references = dict(neighbour_references)
@@ -62,6 +63,7 @@ class FormationGuidance:
         self.observer = observer
         self.step_s = step_s
         self.sampled_errors = sampled_errors
+        self.reads_envelope = reads_envelope or protects_references
         self.protects_references = protects_references
         self.held_errors: Optional[tuple[np.ndarray, np.ndarray]] = None
         self.shared: Optional[tuple[float, Correction]] = None  # (t_k, correction) of the last broadcast
@@ -76,7 +78,7 @@ class FormationGuidance:
         desired = self.reference.sample(t)
         # the acceleration-level filter reads the envelope and the step's feed-forward from the next sample
         envelope, ahead = ((self.plant.acceleration_envelope(state), {"desired_next": self.reference.sample(t + self.step_s)})
-                           if self.protects_references else (None, {}))
+                           if self.reads_envelope else (None, {}))
         reference = self.correction.correct_for(OwnState(own.position_m, own.velocity_mps, envelope), desired,
                                                 self._bodies(t, neighbours), self.obstacles,
                                                 [self.neighbour_shares[n.sender] for n in neighbours], **ahead)
@@ -142,5 +144,8 @@ class FormationGuidance:
         out = {"filter_steps": status.steps, "pass_throughs": status.pass_throughs, "qp_solves": status.solves,
                "qp_fallbacks": status.fallbacks, "filter_last": status.last, "barrier": status.barrier,
                "reference_corrected": bool(self.last_reference is not None and self.last_reference.corrected)}
+        for name in ("engaged_steps", "envelope_exits"):  # the layers' own counts (`collision_avoidance.layers`)
+            if hasattr(status, name):
+                out[name] = getattr(status, name)
         out.update({f"disturbance_estimate_{axis}_mps2": float(v) for axis, v in zip("xyz", w_hat)})
         return out

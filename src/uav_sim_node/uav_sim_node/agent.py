@@ -9,11 +9,13 @@ Nothing here knows whether it runs in one process or over DDS.
 """
 from __future__ import annotations
 
+import weakref
 from typing import Optional
 
 import numpy as np
 
-from collision_avoidance import Spheres, unfiltered_correction
+from collision_avoidance import (DesiredTracks, LayeredReferenceCorrection, LayerPlan, Spheres, plan_layers,
+                                 unfiltered_correction)
 from event_comm import BroadcastGate, BroadcastReport, NeighbourTable, estimator_named
 from formation_guidance import FormationGuidance, Reference, ReferenceTracker
 from formation_guidance.circular_formation import CircularFormationGuidance, Orbit
@@ -151,15 +153,46 @@ def build_formation_guidance(scenario: Scenario, spec: AircraftSpec, plant, stat
     avoidance = scenario.avoidance
     if avoidance is None or avoidance.method == "none":
         radius_m, correction = UNFILTERED_RADIUS_M, unfiltered_correction(scenario.step_s)
+    elif avoidance.method == "layered":
+        radius_m = avoidance.aircraft_radius_m
+        correction = LayeredReferenceCorrection(layer_plan(scenario), scenario.ids.index(spec.id), avoidance.layered.reference_fraction)
     else:
         radius_m = avoidance.aircraft_radius_m
         correction = avoidance.build(scenario.step_s, kin.velocity_mps, len(in_edges), len(scenario.obstacles))
-    obstacles = Spheres(np.array([o.center_m for o in scenario.obstacles]).reshape(-1, 3),
-                        np.array([o.radius_m for o in scenario.obstacles]))
     return FormationGuidance(plant, scenario.desired_trajectory(spec.id), _neighbour_references(scenario, spec.id), dict(in_edges),
-                             shares, radius_m, guidance.tracker(comm.pinning[spec.id]), correction, obstacles,
+                             shares, radius_m, guidance.tracker(comm.pinning[spec.id]), correction, scenario_obstacles(scenario),
                              guidance.observer.build(kin.position_m, kin.velocity_mps), scenario.step_s, guidance.sampled_errors,
-                             protects_references=avoidance is not None and avoidance.decides_acceleration)
+                             reads_envelope=avoidance is not None and avoidance.decides_acceleration,
+                             protects_references=avoidance is not None and avoidance.shares_references)
+
+
+def scenario_obstacles(scenario: Scenario) -> Spheres:
+    return Spheres(np.array([o.center_m for o in scenario.obstacles]).reshape(-1, 3), np.array([o.radius_m for o in scenario.obstacles]))
+
+
+_layer_plans: dict[int, tuple[weakref.ref, LayerPlan]] = {}
+"""id(scenario) → (the scenario, its plan): every aircraft of a process flies from one plan."""
+
+
+def layer_plan(scenario: Scenario) -> LayerPlan:
+    """The committed references of every aircraft of a scenario with the `layered` method
+    (`collision_avoidance.layers`), made once per scenario object and process, from the desired
+    trajectories sampled at t_k = k dt as the aircraft sample them."""
+    held = _layer_plans.get(id(scenario))
+    if held is not None and held[0]() is scenario:
+        return held[1]
+    avoidance, dt = scenario.avoidance, scenario.step_s
+    samples = [[scenario.desired_trajectory(a).sample(k * dt) for k in range(scenario.final_step + 2)] for a in scenario.ids]
+    tracks = DesiredTracks(np.array([[s.position_m for s in track] for track in samples]),
+                           np.array([[s.velocity_mps for s in track] for track in samples]),
+                           np.array([[s.acceleration_mps2 for s in track[:-1]] for track in samples]))
+    obstacles = scenario_obstacles(scenario)
+    plan = plan_layers(tracks, obstacles, avoidance.pair_minimum_m, [avoidance.obstacle_minimum_m(r) for r in obstacles.radii_m], dt,
+                       avoidance.layered.settings(), scenario.ids)
+    for key in [key for key, (ref, _) in _layer_plans.items() if ref() is None]:
+        del _layer_plans[key]
+    _layer_plans[id(scenario)] = (weakref.ref(scenario), plan)
+    return plan
 
 
 def build_circular_formation(scenario: Scenario, spec: AircraftSpec, plant, _state) -> CircularFormationGuidance:

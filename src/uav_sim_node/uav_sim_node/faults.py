@@ -9,6 +9,7 @@
       reorder: {probability: 0.05, extra_s: 0.1} # held back this much longer, so later ones overtake it
       kill: [{aircraft: uav3, at_s: 20.0}]       # SIGKILL at simulated time t
       freeze: [{aircraft: uav2, at_s: 10.0, for_s: 3.0}]   # SIGSTOP, SIGCONT for_s wall seconds later
+      silence: [{aircraft: uav4, at_s: 8.0, for_s: 5.0}]   # its radio: every broadcast lost (for_s omitted: for good)
       lost_after_s: 5.0                          # the lockstep clock's patience with a silent aircraft
 
 Message faults act where a broadcast is received (`/uavK/broadcast` at each out-neighbour), after
@@ -42,7 +43,7 @@ from .config_errors import ScenarioError
 
 DRAWS_PER_MESSAGE = 5
 """drop-chain transition, loss, delay jitter, duplication, reordering: always drawn, all five (on
-a link with message faults; without, nothing is decided and nothing drawn)."""
+a link with message faults; without, nothing is decided and nothing drawn), a silenced message too."""
 
 
 class IndependentDropConfig(Config):
@@ -99,6 +100,21 @@ class FreezeConfig(Config):
     for_s: float = Field(gt=0.0, description="SIGCONT this many wall-clock seconds later (s)")
 
 
+class SilenceConfig(Config):
+    """A radio that goes silent (dead, jammed, or the aircraft partitioned from the rest): every
+    broadcast the aircraft sends from at_s on is lost at every receiver, for for_s (for good
+    without it). The aircraft itself flies on, and its own counts and the recording stay true."""
+
+    aircraft: str = Field(pattern=AIRCRAFT_ID_PATTERN, description="the aircraft whose broadcasts are lost")
+    at_s: float = Field(ge=0.0, description="from this simulated time (s)")
+    for_s: Optional[float] = Field(None, gt=0.0, description="for this long (simulated s); for good without it")
+
+    def steps(self, step_s: float) -> tuple[int, float]:
+        """(first, last) step of the silence, last = inf for good."""
+        first = math.ceil(self.at_s / step_s - 1e-9)
+        return first, (math.inf if self.for_s is None else first + math.ceil(self.for_s / step_s - 1e-9) - 1)
+
+
 class FaultsConfig(Config):
     seed: int = Field(0, ge=0, description="seed of every message fault (one stream per receiver-sender link)")
     drop: Optional[DropConfig] = Field(None, description="lost broadcasts: independent or Gilbert-Elliott bursts")
@@ -107,13 +123,18 @@ class FaultsConfig(Config):
     reorder: Optional[ReorderConfig] = Field(None, description="broadcasts overtaken by later ones")
     kill: list[KillConfig] = Field([], description="aircraft processes killed (SIGKILL) during the run")
     freeze: list[FreezeConfig] = Field([], description="aircraft processes stopped (SIGSTOP) and continued (SIGCONT)")
+    silence: list[SilenceConfig] = Field([], description="aircraft whose broadcasts are all lost for a while (their radio)")
     lost_after_s: float = Field(5.0, gt=0.0, description="lockstep: an aircraft that has not acknowledged a step this long "
                                                          "(wall s) after the others is declared lost and the run goes on")
 
     @property
     def message_faults(self) -> bool:
         return (self.drop is not None or self.delay.fixed_s > 0.0 or self.delay.jitter_s > 0.0
-                or self.duplicate is not None or self.reorder is not None)
+                or self.duplicate is not None or self.reorder is not None or bool(self.silence))
+
+    def silent_steps(self, aircraft_id: str, step_s: float) -> tuple[tuple[int, float], ...]:
+        """The (first, last) steps over which the aircraft's broadcasts are all lost."""
+        return tuple(s.steps(step_s) for s in self.silence if s.aircraft == aircraft_id)
 
     def killed_at_s(self, aircraft_id: str) -> Optional[float]:
         times = [k.at_s for k in self.kill if k.aircraft == aircraft_id]
@@ -139,6 +160,7 @@ class LinkFaults:
     config: FaultsConfig
     step_s: float
     rng: np.random.Generator
+    silent_steps: tuple[tuple[int, float], ...] = ()
     bad_state: bool = False
     faulty: bool = field(init=False)
 
@@ -149,7 +171,7 @@ class LinkFaults:
         if not self.faulty:  # nothing to decide, nothing drawn: the fault-free step j + 1
             return [sent_step + 1]
         transition, loss, jitter, duplicate, reorder = self.rng.random(DRAWS_PER_MESSAGE)
-        if self._lost(transition, loss):
+        if self._lost(transition, loss) or any(first <= sent_step <= last for first, last in self.silent_steps):
             return []
         c = self.config
         delay_s = c.delay.fixed_s + c.delay.jitter_s * jitter
@@ -190,7 +212,8 @@ class FaultyDelivery:
     @classmethod
     def for_receiver(cls, config: FaultsConfig, step_s: float, receiver_index: int, senders: dict[str, int]) -> FaultyDelivery:
         """`senders`: in-neighbour id → its aircraft number."""
-        return cls({s: LinkFaults(config, step_s, link_rng(config.seed, receiver_index, i)) for s, i in senders.items()}, step_s)
+        return cls({s: LinkFaults(config, step_s, link_rng(config.seed, receiver_index, i), config.silent_steps(s, step_s))
+                    for s, i in senders.items()}, step_s)
 
     def push(self, sender: str, sent_step: int, item) -> None:
         steps = self.links[sender].delivery_steps(sent_step)

@@ -43,7 +43,7 @@ from collision_avoidance.config import CIRCULAR_METHODS, REFERENCE_CORRECTIONS
 from event_comm import POLICIES, Communication, CommunicationConfig
 from formation_guidance.graph import theorem3_check
 from formation_guidance.config import (OBSERVER_TYPES, CircularFormationConfig, Formation, FormationChangeConfig, Guidance,
-                                       OrbitConfig, PlannedRoutesConfig, SlidingModeConfig, observer_type)
+                                       OrbitConfig, PlannedRoutesConfig, SlidingModeConfig, StraightLegsConfig, observer_type)
 from formation_guidance.references import Reference
 from planner import NoRouteError, Plan, plan_scenario
 from planner.config import PlannerConfig
@@ -127,7 +127,7 @@ class Scenario:
     duration_s: float
     step_s: float
     safety_distance_m: float
-    formation: Union[OrbitConfig, FormationChangeConfig]
+    formation: Union[OrbitConfig, FormationChangeConfig, StraightLegsConfig]
     aircraft: tuple[AircraftSpec, ...]
     guidance: Guidance
     communication: Communication
@@ -376,6 +376,8 @@ def _spec(file: ScenarioFile, index: int, count: int, entry: Optional[AircraftCo
     formation = file.formation
     if isinstance(formation, FormationChangeConfig) and aircraft_id not in formation.offsets_m:
         raise ScenarioError(f"formation.offsets_m.{aircraft_id}", None, f"a slot for every aircraft of the roster ({count})")
+    if isinstance(formation, StraightLegsConfig) and aircraft_id not in formation.legs:
+        raise ScenarioError(f"formation.legs.{aircraft_id}", None, f"a leg for every aircraft of the roster ({count})")
     if isinstance(formation, OrbitConfig) and formation.missing_slot(aircraft_id):
         raise ScenarioError(f"formation.slots_deg.{aircraft_id}", None, f"a slot for every aircraft of the roster ({count})")
     phase = formation.slot_phase_rad(index, count)
@@ -393,6 +395,9 @@ def _spec(file: ScenarioFile, index: int, count: int, entry: Optional[AircraftCo
         initial = _slot_initial(formation, phase, file.generate)
     elif isinstance(formation, PlannedRoutesConfig):
         initial = _route_initial(file, aircraft_id, count)
+    elif isinstance(formation, StraightLegsConfig):
+        leg = formation.legs[aircraft_id]
+        initial = _moving_initial(tuple(leg.start_m), leg.velocity_mps)
     else:
         initial = _formation_initial(formation, aircraft_id)
     return AircraftSpec(aircraft_id, index, model_name, model, mass, initial, phase)
@@ -411,9 +416,13 @@ def _slot_initial(orbit: OrbitConfig, phase: float, generate: GenerateConfig) ->
 
 def _formation_initial(formation: FormationChangeConfig, aircraft_id: str) -> InitialState:
     """On its slot at t = 0, flying the formation's velocity."""
-    position = tuple(p + o for p, o in zip(formation.start_m, formation.offsets_m[aircraft_id][0]))
-    vx, vy, vz = formation.velocity_mps
-    return InitialState(position, math.sqrt(vx * vx + vy * vy + vz * vz), math.atan2(vx, vy), math.atan2(vz, math.hypot(vx, vy)))
+    return _moving_initial(tuple(p + o for p, o in zip(formation.start_m, formation.offsets_m[aircraft_id][0])), formation.velocity_mps)
+
+
+def _moving_initial(position_m: tuple[float, float, float], velocity_mps) -> InitialState:
+    """At `position_m`, flying `velocity_mps` (ENU)."""
+    vx, vy, vz = velocity_mps
+    return InitialState(position_m, math.sqrt(vx * vx + vy * vy + vz * vz), math.atan2(vx, vy), math.atan2(vz, math.hypot(vx, vy)))
 
 
 def _route_initial(file: ScenarioFile, aircraft_id: str, count: int) -> InitialState:

@@ -22,8 +22,8 @@ if TYPE_CHECKING:
 
 
 def check_faults(faults: FaultsConfig, ids: tuple[str, ...], duration_s: float) -> None:
-    """Process faults name aircraft of the roster, within the run."""
-    for kind, entries in (("kill", faults.kill), ("freeze", faults.freeze)):
+    """Process faults and silences name aircraft of the roster, within the run."""
+    for kind, entries in (("kill", faults.kill), ("freeze", faults.freeze), ("silence", faults.silence)):
         for i, entry in enumerate(entries):
             if entry.aircraft not in ids:
                 raise ScenarioError(f"faults.{kind}[{i}].aircraft", entry.aircraft, f"one of the roster {', '.join(ids)}")
