@@ -11,7 +11,7 @@
       apf_cbf: {pair_delta: 0.3, obstacle_delta: 0.1, decay_rate_per_s: 1.0}
       apf: {gain_m4ps: 2.0e8}
       cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0}
-      layered: {lag_allowance_m: 3.0}  # altitude layers over committed references (`layers`)
+      layered: {lag_allowance_m: 6.0}  # altitude layers over committed references (`layers`)
 
     collision_avoidance:              # paper 000, for guidance.type circular_formation
       method: apffcm                  # apffcm (Sub-algorithms 1-4 with (5)/(6)) or standard_apf (its Fig. 1 baseline)
@@ -130,7 +130,8 @@ class LayeredConfig(Config):
 
     reference_fraction: float = Field(0.8, gt=0.0, le=1.0, description="f: the part of the acceleration envelope the reference "
                                                                          "may use (checked every step)")
-    lag_allowance_m: float = Field(ge=0.0, description="e: how far every aircraft may lag behind its corrected reference (m)")
+    lag_allowance_m: float = Field(ge=0.0, description="e_h: how far every aircraft may be from its corrected reference across (m)")
+    vertical_lag_allowance_m: float = Field(1.0, ge=0.0, description="e_z: and up or down (m)")
     sampling_allowance_m: float = Field(0.5, ge=0.0, description="b: the motion between samples (m)")
     layer_tolerance_m: float = Field(0.25, ge=0.0, description="ε_z: how close to its layer an engaged reference is (m)")
     climb_mps2: float = Field(8.0, gt=0.0, description="a_up: the vertical law's largest upward acceleration (m/s²)")

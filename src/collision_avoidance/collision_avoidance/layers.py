@@ -34,19 +34,23 @@ in the scenario, not in the broadcasts. Broadcasts still carry what the formatio
 
 Safety argument
 ---------------
-Let R_h = r̲_ij + 2e + b and Δz = R_h + 2ε_z (ε_z: `layer_tolerance_m`). Whenever two horizontal
-references are closer than R_h at t_s, both aircraft have been engaged over [t_s − T, t_s] and are on
-their layers within ε_z, at least Δz − 2ε_z = R_h apart vertically; otherwise they are R_h apart
-horizontally. So references are always ≥ R_h − b apart (b covers the motion between samples), and
-with every aircraft within e of its reference, d_ij ≥ r̲_ij. Obstacles: the horizontal reference
-keeps ≥ r_c,k − b = r̲_ik + e from the obstacle's axis, so d_ik ≥ r̲_ik. The plan is *certified*
+Let R_h = r̲_ij + 2e_h + b and Δz = r̲_ij + 2e_z + b + 2ε_z, with e_h and e_z how far an aircraft
+may be from its reference across and up or down (the tracking controller's part, measured apart:
+the disturbances move the aircraft across far more than up, `bench/safety_matrix.py`) and ε_z
+(`layer_tolerance_m`) how close to its layer an engaged reference is. Whenever two horizontal
+references are closer than R_h at t_s, both aircraft have been engaged over [t_s − T, t_s] and are
+on their layers within ε_z, at least Δz − 2ε_z apart vertically, so the aircraft are ≥ r̲_ij apart
+up or down; otherwise the references are R_h apart across and the aircraft ≥ r̲_ij apart across
+(b covers the motion between samples). Obstacles: the horizontal reference keeps ≥ r_c,k − b =
+r̲_ik + e_h from the obstacle's axis, so d_ik ≥ r̲_ik. The plan is *certified*
 when it is made (`plan_layers`): every pair of references and every reference-obstacle pair is
 measured continuously between samples over the whole run, and a plan that falls short is refused
 with the pair, the time and the reason, so no run flies an uncertified plan.
 
 Envelope (what the guarantee assumes; nothing about the link)
 -------------------------------------------------------------
-- Every aircraft tracks its reference within e (the tracking controller's part, as for the cone);
+- Every aircraft tracks its reference within e_h across and e_z up or down (the tracking
+  controller's part, as e is for the cone);
   the reference's accelerations (the boxes above) lie inside the part f of the aircraft's
   acceleration envelope (checked every step: `LayerStatus.envelope_exits`).
 - The desired trajectories and obstacles are the scenario's, known to all, and the first
@@ -59,7 +63,7 @@ number of aircraft meeting at once leave the separation unchanged: the link is n
 neighbour that goes silent is protected from what it committed to for as long as it flies it:
 partitioned or with a dead radio it flies its plan, so nothing changes; a killed aircraft leaves
 the airspace. What the layer cannot see is a neighbour that leaves its committed reference by more
-than e (a frozen or failing autopilot): that is outside the envelope.
+than e_h, e_z (a frozen or failing autopilot): that is outside the envelope.
 
 Why this design (`bench/safety_matrix.py`; the measured table is in the README)
 ---------------------------------------------------------------------------------
@@ -98,11 +102,13 @@ UP = np.array([0.0, 0.0, 1.0])
 
 @dataclass(frozen=True)
 class LayerSettings:
-    """e (lag_allowance_m), b (sampling_allowance_m), ε_z (layer_tolerance_m); the vertical law's
+    """e_h (lag_allowance_m) and e_z (vertical_lag_allowance_m), how far every aircraft may be from
+    its reference across and up or down; b (sampling_allowance_m), ε_z (layer_tolerance_m); the vertical law's
     a_up, a_down, w_max and its final approach rate (1/s); the horizontal box a_acc, a_dec, a_lat;
     the return law's k_p, k_v; T (lookahead_s): None derives it per aircraft from the law."""
 
     lag_allowance_m: float
+    vertical_lag_allowance_m: float = 1.0
     sampling_allowance_m: float = 0.5
     layer_tolerance_m: float = 0.25
     climb_mps2: float = 8.0
@@ -117,7 +123,7 @@ class LayerSettings:
     lookahead_s: Optional[float] = None
 
     def __post_init__(self):
-        for name in ("lag_allowance_m", "sampling_allowance_m", "layer_tolerance_m"):
+        for name in ("lag_allowance_m", "vertical_lag_allowance_m", "sampling_allowance_m", "layer_tolerance_m"):
             if not 0.0 <= getattr(self, name) < np.inf:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected a tolerance ≥ 0 (m)")
         for name in ("climb_mps2", "descent_mps2", "vertical_speed_mps", "settle_per_s", "along_accel_mps2", "along_decel_mps2",
@@ -127,15 +133,15 @@ class LayerSettings:
             positive_finite(self.lookahead_s, "lookahead_s", "a positive time (s)")
 
     def horizontal_range_m(self, pair_minimum_m: float) -> float:
-        """R_h = r̲_ij + 2e + b (m)."""
+        """R_h = r̲_ij + 2e_h + b (m)."""
         return pair_minimum_m + 2.0 * self.lag_allowance_m + self.sampling_allowance_m
 
     def layer_spacing_m(self, pair_minimum_m: float) -> float:
-        """Δz = R_h + 2ε_z (m)."""
-        return self.horizontal_range_m(pair_minimum_m) + 2.0 * self.layer_tolerance_m
+        """Δz = r̲_ij + 2e_z + b + 2ε_z (m)."""
+        return pair_minimum_m + 2.0 * self.vertical_lag_allowance_m + self.sampling_allowance_m + 2.0 * self.layer_tolerance_m
 
     def obstacle_cone_m(self, obstacle_minimum_m) -> np.ndarray:
-        """r_c,k = r̲_ik + e + b (m)."""
+        """r_c,k = r̲_ik + e_h + b (m): the obstacle's cylinder is kept across."""
         return np.asarray(obstacle_minimum_m, float) + self.lag_allowance_m + self.sampling_allowance_m
 
 
@@ -211,7 +217,8 @@ class LayerCertificateError(ValueError):
 class LayerPlan:
     """The committed references of every aircraft (N×(K+1)×3 each), whether each was engaged at
     each step, the layers, the look-ahead steps per aircraft, the plan's obstacle fallbacks per
-    aircraft, and the certificate: the smallest reference separation per aircraft and step (m)."""
+    aircraft, and the certificate: the smallest separation margin per aircraft and step (m,
+`_separations`)."""
 
     positions_m: np.ndarray
     velocities_mps: np.ndarray
@@ -222,7 +229,6 @@ class LayerPlan:
     lookahead_steps: np.ndarray
     fallbacks: np.ndarray
     separation_m: np.ndarray
-    required_m: float
     feedforward_mps2: np.ndarray = field(repr=False, default=None)
 
 
@@ -245,12 +251,11 @@ def plan_layers(desired: DesiredTracks, obstacles: Spheres, pair_minimum_m: floa
     positions = np.concatenate((horizontal, vertical[..., None]), axis=2)
     velocities = np.concatenate((horizontal_rate, vertical_rate[..., None]), axis=2)
     accelerations = np.concatenate((horizontal_accel, vertical_accel[..., None]), axis=2)
-    reach = float(np.abs(accelerations).max(initial=0.0))
-    required = pair_minimum_m + 2.0 * settings.lag_allowance_m + 0.25 * reach * step_s ** 2  # ⅛ |Δa| dt², |Δa| ≤ 2 max|a|
-    separation = _separations(positions, ids, required, step_s)
-    _certify_obstacles(horizontal, obstacles, obstacle_cones - settings.sampling_allowance_m + 0.125 * reach * step_s ** 2, ids, step_s)
-    return LayerPlan(positions, velocities, accelerations, desired, engaged, layers, lookahead, fallbacks, separation, required,
-                     feedforward)
+    between = 0.25 * float(np.abs(accelerations).max(initial=0.0)) * step_s ** 2  # ⅛ |Δa| dt², |Δa| ≤ 2 max|a|
+    separation = _separations(positions, ids, pair_minimum_m + 2.0 * settings.lag_allowance_m + between,
+                              pair_minimum_m + 2.0 * settings.vertical_lag_allowance_m + between, step_s)
+    _certify_obstacles(horizontal, obstacles, obstacle_cones - settings.sampling_allowance_m + 0.5 * between, ids, step_s)
+    return LayerPlan(positions, velocities, accelerations, desired, engaged, layers, lookahead, fallbacks, separation, feedforward)
 
 
 def _track_axes(velocities_mps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -394,23 +399,29 @@ def _vertical_plan(desired: DesiredTracks, feedforward: np.ndarray, layers: np.n
     return out_z, out_w, out_a
 
 
-def _separations(positions_m: np.ndarray, ids, required_m: float, step_s: float) -> np.ndarray:
-    """The smallest reference separation of each aircraft per step (N×(K+1), m, continuous between
-    samples); LayerCertificateError at the first pair below `required_m`."""
+def _separations(positions_m: np.ndarray, ids, horizontal_m: float, vertical_m: float, step_s: float) -> np.ndarray:
+    """The smallest separation margin of each aircraft's reference per step (N×(K+1), m): over its
+    pairs and the two steps beside it, the larger of (horizontal distance − `horizontal_m`) and
+    (vertical distance − `vertical_m`), each the least over the step (continuous between
+    samples); LayerCertificateError at the first pair with a negative margin."""
     n, samples = positions_m.shape[:2]
     smallest = np.full((n, samples), np.inf)
     for i, j in zip(*np.triu_indices(n, 1)):
         offsets = positions_m[i] - positions_m[j]
-        d = np.minimum(np.append(_segment_minimum(offsets[:-1], offsets[1:]), np.inf),
-                       np.append(np.inf, _segment_minimum(offsets[:-1], offsets[1:])))
-        short = np.flatnonzero(d < required_m)
+        across = _segment_minimum(offsets[:-1, :2], offsets[1:, :2]) - horizontal_m
+        up, later = offsets[:-1, 2], offsets[1:, 2]
+        vertical = np.where(up * later <= 0.0, 0.0, np.minimum(np.abs(up), np.abs(later))) - vertical_m
+        margin = np.maximum(across, vertical)
+        short = np.flatnonzero(margin < 0.0)
         if len(short):
             k = int(short[0])
             raise LayerCertificateError(
-                f"the layers cannot keep {ids[i]} and {ids[j]} apart: their references come {d[k]:.2f} m close at "
-                f"t = {k * step_s:.2f} s (required {required_m:.2f} m); an encounter before the move time, more aircraft "
-                f"than the layers hold, or an obstacle manoeuvre into a neighbour's lane")
-        smallest[i], smallest[j] = np.minimum(smallest[i], d), np.minimum(smallest[j], d)
+                f"the layers cannot keep {ids[i]} and {ids[j]} apart: at t = {k * step_s:.2f} s their references are "
+                f"{across[k] + horizontal_m:.2f} m apart across and {vertical[k] + vertical_m:.2f} m up and down (required "
+                f"{horizontal_m:.2f} m or {vertical_m:.2f} m); an encounter before the move time, more aircraft than the layers "
+                f"hold, or an obstacle manoeuvre into a neighbour's lane")
+        per_step = np.minimum(np.append(margin, np.inf), np.append(np.inf, margin))
+        smallest[i], smallest[j] = np.minimum(smallest[i], per_step), np.minimum(smallest[j], per_step)
     return smallest
 
 
@@ -468,7 +479,7 @@ class LayeredReferenceCorrection:
                              f"({plan.desired.positions_m[i, k]}): the plan belongs to another scenario or step")
         self.status.steps += 1
         self.status.engaged_steps += bool(plan.engaged[i, k])
-        self.status.barrier = float(plan.separation_m[i, k] - plan.required_m)
+        self.status.barrier = float(plan.separation_m[i, k])
         p, v, a = plan.positions_m[i, k], plan.velocities_mps[i, k], plan.accelerations_mps2[i, k]
         if envelope is not None and not envelope.scaled(self.reference_fraction).contains(wind_axes(v).T @ a, 1e-9):
             self.status.envelope_exits += 1

@@ -7,8 +7,9 @@ independent oracles, and the plan's certificate against a dense resampling of th
 - Plans of random straight-line traffic meeting at one point (any number of aircraft, any
   headings, head-on included), every pair's first encounter (horizontal range R_h) after the
   move time (the envelope, checked on the desired tracks): the references, resampled 20 times per step
-  from their own double-integrator steps, keep every pair ≥ r̲ + 2e and every obstacle's axis
-  ≥ r̲_ik + e; an encounter before the move time is refused, naming the pair.
+  from their own double-integrator steps, keep every pair ≥ r̲ + 2e_h apart across or ≥ r̲ + 2e_z
+  up or down at every instant, and every obstacle's axis ≥ r̲_ik + e_h; an encounter before the
+  move time is refused, naming the pair.
 """
 from __future__ import annotations
 
@@ -25,7 +26,7 @@ from collision_avoidance import (DesiredTracks, LayerCertificateError, LayerSett
 
 DT_S = 0.05
 PAIR_MINIMUM_M = 9.0
-SETTINGS = LayerSettings(lag_allowance_m=3.0)
+SETTINGS = LayerSettings(lag_allowance_m=6.0)
 NO_OBSTACLES = Spheres(np.zeros((0, 3)), np.zeros(0))
 
 
@@ -113,8 +114,10 @@ def test_a_plan_of_any_number_of_aircraft_meeting_at_once_keeps_every_pair_apart
     dense = resampled(plan)
     for i in range(n):
         for j in range(i + 1, n):
-            closest = np.linalg.norm(dense[i] - dense[j], axis=1).min()
-            assert closest >= PAIR_MINIMUM_M + 2 * SETTINGS.lag_allowance_m, f"uav{i + 1}-uav{j + 1}: {closest:.2f} m"
+            across = np.linalg.norm(dense[i, :, :2] - dense[j, :, :2], axis=1) - (PAIR_MINIMUM_M + 2 * SETTINGS.lag_allowance_m)
+            up = np.abs(dense[i, :, 2] - dense[j, :, 2]) - (PAIR_MINIMUM_M + 2 * SETTINGS.vertical_lag_allowance_m)
+            worst = int(np.argmin(np.maximum(across, up)))
+            assert max(across[worst], up[worst]) >= 0.0, f"uav{i + 1}-uav{j + 1}: {across[worst]:.2f} m across, {up[worst]:.2f} m up"
     assert np.ptp(plan.layers_m) <= (n - 1) * SETTINGS.layer_spacing_m(PAIR_MINIMUM_M) + 10.0 + 1e-6
 
 

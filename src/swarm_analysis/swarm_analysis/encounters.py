@@ -13,8 +13,9 @@ a case meet at `meet_s`:
 - random: headings, speeds (195-255 m/s), meeting points (within 150 m) and times (±2 s) at random,
   no two legs within 20 m of each other before meet_s − 4 s.
 
-Half the cases (odd seeds) put an obstacle (radius 15 m) on uav1's leg 6 s before the meeting,
-up to 10 m off it. Cases are built on a base scenario's models, guidance, avoidance, trigger and
+Half the cases (odd seeds) put an obstacle (radius 15 m) on uav1's leg 6 s before the meeting
+(overtaking: 3 s after it, the lane being everyone's, so that no aircraft meets it before its
+activation range), up to 10 m off it. Cases are built on a base scenario's models, guidance, avoidance, trigger and
 disturbance (paper 001's), every aircraft hearing every other; an observer's rule grid is widened
 to the legs' headings.
 """
@@ -29,6 +30,7 @@ GEOMETRIES = ("swap", "head_on", "converging", "overtaking", "random")
 LANE_M = 40.0
 OBSTACLE_RADIUS_M = 15.0
 OBSTACLE_LEAD_S = 6.0
+OBSTACLE_TRAIL_S = 3.0
 RANDOM_RANGE_M = 20.0
 RANDOM_LEAD_S = 4.0
 
@@ -125,7 +127,8 @@ class EncounterCase:
         rng = np.random.default_rng([self.seed, self.aircraft, 99])
         starts, velocities = self.legs()
         heading = velocities[0, :2] / np.linalg.norm(velocities[0, :2])
-        point = starts[0, :2] + velocities[0, :2] * (self.meet_s - OBSTACLE_LEAD_S)
+        lead_s = -OBSTACLE_TRAIL_S if self.geometry == "overtaking" else OBSTACLE_LEAD_S
+        point = starts[0, :2] + velocities[0, :2] * (self.meet_s - lead_s)
         point = point + rng.uniform(-10.0, 10.0) * np.array([-heading[1], heading[0]])
         return {"center_m": [float(point[0]), float(point[1]), float(rng.uniform(-10.0, 10.0))], "radius_m": OBSTACLE_RADIUS_M}
 

@@ -1,0 +1,188 @@
+"""The safety matrix: the altitude layers (`layered`) beside the collision cone (`cone_cbf`) and
+paper 001's APF-CBF (`apf_cbf`) on encounters of many aircraft at once over faulty links.
+
+    .venv/bin/python bench/safety_matrix.py                       # the whole matrix (hours)
+    .venv/bin/python bench/safety_matrix.py --methods layered --seeds 4 --workers 2
+    .venv/bin/python bench/safety_matrix.py --table               # the table of what is in the results
+
+Cases: N ∈ {4, 8, 16} × geometry (`swarm_analysis.encounters`: swap, head_on, converging,
+overtaking, random; odd seeds with an obstacle on uav1's leg) × link (`encounters.LINKS`: none;
+100, 200, 300 ms with jitter; 30 % loss; 30 % loss + 100 ms; 50 % Gilbert-Elliott bursts + 200 ms)
+× seeds, on paper 001's settings (point mass at 200 m/s, FWNN observer, sliding-mode tracker,
+dynamic trigger, disturbances on), flown in the in-process runner. Per case and method: the
+closest pair over r̲_ij and the closest obstacle approach over r̲_ik (continuous between samples),
+QP fallbacks, envelope exits (the layers), the largest deviation from the desired trajectory, the
+broadcasts per aircraft-second (forced ones apart; the periodic policy sends 1/dt = 50), and the
+compute of the aircraft's step (`AircraftAgent.decide`: guidance, filter, trigger) p50 and p99.
+A case the layers refuse at start-up (their certificate) is recorded as refused, with the reason.
+
+Results go to bench/results/safety_matrix.json, rewritten after every case: a run that is stopped
+keeps what it measured, and a new run skips the cases already there.
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from provenance import revision  # noqa: E402  (a bench module: imported before bench/ leaves the path)
+
+sys.path.remove(str(Path(__file__).resolve().parent))  # bench/planner.py would shadow the planner package
+
+REPO = Path(__file__).resolve().parents[1]
+BASE = REPO / "ros_ws" / "config" / "paper001_formation.yaml"
+RESULTS = REPO / "bench" / "results" / "safety_matrix.json"
+METHODS = ("layered", "cone_cbf", "apf_cbf")
+AIRCRAFT = (4, 8, 16)
+LAYERS = {"lag_allowance_m": 6.0, "vertical_lag_allowance_m": 1.0}
+"""The layers' section on paper 001's base, which has none: e_h = 6 m across and e_z = 1 m up or
+down (the stack on these legs, measured: 5.3 m and 0.34 m at most; the cone's e = 3 m was measured
+on paper 001's east-bound formation, whose observer grid is finer)."""
+
+
+def key(geometry: str, n: int, seed: int, link: str, method: str) -> str:
+    return f"{geometry}|{n}|{seed}|{link}|{method}"
+
+
+class Measures:
+    """Step hook: deviation from the desired trajectory per aircraft (m)."""
+
+    def __init__(self, swarm):
+        self.deviation_m = np.zeros(len(swarm.agents))
+
+    def advanced(self, k: int, swarm) -> None:
+        for i, agent in enumerate(swarm.agents):
+            desired = agent.guidance.reference.sample(agent.time_of(k))
+            self.deviation_m[i] = max(self.deviation_m[i], float(np.linalg.norm(agent.kinematics().position_m - desired.position_m)))
+
+    def published(self, k, t_ns, messages) -> None:
+        pass
+
+
+def timed(decide, durations: list):
+    def wrapper(k):
+        start = time.perf_counter()
+        out = decide(k)
+        durations.append(time.perf_counter() - start)
+        return out
+    return wrapper
+
+
+def fly(geometry: str, n: int, seed: int, link: str, method: str) -> dict:
+    from collision_avoidance import LayerCertificateError
+    from swarm_analysis.crossings import Approaches
+    from swarm_analysis.encounters import LINKS, EncounterCase
+    from uav_sim_node.runner import InProcessSwarm
+    from uav_sim_node.scenario import resolve
+
+    base = yaml.safe_load(BASE.read_text())
+    base["collision_avoidance"]["layered"] = LAYERS
+    case = EncounterCase(geometry, n, seed)
+    scenario = resolve(yaml.safe_dump(case.scenario(base, LINKS[link])), avoidance=method)
+    try:
+        swarm = InProcessSwarm(scenario)
+    except LayerCertificateError as refusal:
+        return {"refused": str(refusal)}
+    durations: list[float] = []
+    for agent in swarm.agents:
+        agent.decide = timed(agent.decide, durations)
+    approaches, measures = Approaches(scenario), Measures(swarm)
+    wall_s = swarm.run([approaches, measures])
+    avoidance = scenario.avoidance
+    pair_m, pair, at_s = approaches.closest_pair()
+    obstacle = [float(approaches.obstacle_m[:, o].min() / avoidance.obstacle_minimum_m(ob.radius_m)) for o, ob in enumerate(scenario.obstacles)]
+    statuses = [agent.guidance.correction.status for agent in swarm.agents]
+    counters = [agent.gate.counters for agent in swarm.agents]
+    aircraft_seconds = n * scenario.duration_s
+    return {"pair_over_minimum": pair_m / avoidance.pair_minimum_m, "closest_pair": pair, "at_s": at_s,
+            "obstacle_over_minimum": min(obstacle, default=None), "fallbacks": sum(s.fallbacks for s in statuses),
+            "envelope_exits": sum(getattr(s, "envelope_exits", 0) for s in statuses),
+            "max_deviation_m": float(measures.deviation_m.max()), "mean_max_deviation_m": float(measures.deviation_m.mean()),
+            "broadcasts_per_aircraft_s": sum(c.events for c in counters) / aircraft_seconds,
+            "forced_per_aircraft_s": sum(c.forced for c in counters) / aircraft_seconds,
+            "step_p50_ms": 1e3 * float(np.percentile(durations, 50)), "step_p99_ms": 1e3 * float(np.percentile(durations, 99)),
+            "wall_s": wall_s}
+
+
+def run_case(args) -> tuple[str, dict]:
+    return key(*args), fly(*args)
+
+
+def violated(result: dict) -> bool:
+    return result["pair_over_minimum"] < 1.0 or (result["obstacle_over_minimum"] or np.inf) < 1.0
+
+
+def table(results: dict) -> str:
+    """Per method and link: cases, cases with a violation, refusals, the closest pair and obstacle
+    over their minimum, cases with fallbacks, broadcasts and forced broadcasts per aircraft-second,
+    the step's compute p50/p99 (the worst case's p99)."""
+    from swarm_analysis.encounters import LINKS
+
+    rows = [f"| method | link | cases | violating | refused | min pair/r̲ | min obstacle/r̲ | w/ fallbacks | bcast/aircraft-s "
+            f"(forced) | step p50 / p99 ms |", "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for method, link in itertools.product(METHODS, LINKS):
+        cell = [r for k, r in results.items() if k.split("|")[3] == link and k.split("|")[4] == method]
+        flown = [r for r in cell if "refused" not in r]
+        if not cell:
+            continue
+        obstacles = [r["obstacle_over_minimum"] for r in flown if r["obstacle_over_minimum"] is not None]
+        rows.append(f"| {method} | {link} | {len(cell)} | {sum(violated(r) for r in flown)} | {len(cell) - len(flown)} | "
+                    f"{min((r['pair_over_minimum'] for r in flown), default=float('nan')):.2f} | "
+                    f"{min(obstacles, default=float('nan')):.2f} | {sum(r['fallbacks'] > 0 for r in flown)} | "
+                    f"{np.mean([r['broadcasts_per_aircraft_s'] for r in flown]):.1f} "
+                    f"({np.mean([r['forced_per_aircraft_s'] for r in flown]):.1f}) | "
+                    f"{np.median([r['step_p50_ms'] for r in flown]):.2f} / {max(r['step_p99_ms'] for r in flown):.2f} |")
+    return "\n".join(rows)
+
+
+def save(results: dict, meta: dict) -> None:
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    temporary = RESULTS.with_suffix(".json.part")
+    temporary.write_text(json.dumps({**meta, "cases_done": len(results), "results": dict(sorted(results.items()))}, indent=1) + "\n")
+    os.replace(temporary, RESULTS)
+
+
+def main() -> None:
+    from swarm_analysis.encounters import GEOMETRIES, LINKS
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
+    parser.add_argument("--aircraft", nargs="+", type=int, default=list(AIRCRAFT))
+    parser.add_argument("--geometries", nargs="+", default=list(GEOMETRIES), choices=GEOMETRIES)
+    parser.add_argument("--links", nargs="+", default=list(LINKS), choices=list(LINKS))
+    parser.add_argument("--seeds", type=int, default=4, help="seeds 0..S-1 per cell (default 4: 420 cases per method)")
+    parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--table", action="store_true", help="print the table of the results so far and stop")
+    args = parser.parse_args()
+    previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    results = previous.get("results", {})
+    if args.table:
+        print(table(results))
+        return
+    meta = {"commit": revision(REPO), "command": " ".join(["bench/safety_matrix.py", *sys.argv[1:]]), "base": str(BASE.relative_to(REPO)),
+            "layered": LAYERS}
+    todo = [c for c in itertools.product(args.geometries, args.aircraft, range(args.seeds), args.links, args.methods)
+            if key(*c) not in results]
+    todo.sort(key=lambda c: (c[4] != "layered", c[1]))  # the new layer first, small swarms first
+    print(f"{len(todo)} cases to fly ({len(results)} already in {RESULTS.relative_to(REPO)})", flush=True)
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = [pool.submit(run_case, c) for c in todo]
+        for done, future in enumerate(as_completed(futures), 1):
+            name, result = future.result()
+            results[name] = result
+            save(results, meta)
+            outcome = result.get("refused") or f"pair/r̲ {result['pair_over_minimum']:.2f}{' VIOLATED' if violated(result) else ''}"
+            print(f"[{done}/{len(todo)}] {name}: {outcome}", flush=True)
+    print(table(results))
+
+
+if __name__ == "__main__":
+    main()
