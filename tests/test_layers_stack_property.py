@@ -3,8 +3,9 @@
 56 cases of `swarm_analysis.encounters` (all five geometries: swap through one point, head-on
 groups, converging, overtaking, random; 3-6 aircraft meeting at once at 200 m/s, odd seeds with an
 obstacle on uav1's leg) on paper 001's settings (point mass, disturbances on, FWNN observer,
-sliding-mode tracker, dynamic trigger), eight on each link of `encounters.LINKS`: none; 100,
-200, 300 ms with jitter; 30 % loss; 30 % loss + 100 ms; 50 % Gilbert-Elliott bursts + 200 ms.
+sliding-mode tracker, dynamic trigger), seven on each link of `encounters.LINKS`: none; 100,
+200, 300 ms with jitter; 30 % loss; 30 % loss + 100 ms; 50 % Gilbert-Elliott bursts + 200 ms;
+uav1's radio silent for good from 5 s on, over 200 ms.
 
 The envelope (`collision_avoidance.layers`), checked on the case, never on the outcome: the legs
 meet 10 s in, after the move time of the layers 3-6 aircraft need (5.8 s at most: 40 m of travel,
@@ -32,7 +33,7 @@ BASE = yaml.safe_load(PAPER001_SCENARIO.read_text())
 LAYERS = {"lag_allowance_m": 6.0, "vertical_lag_allowance_m": 1.0}
 BASE["collision_avoidance"]["layered"] = LAYERS
 CASES = [(GEOMETRIES[i % len(GEOMETRIES)], 3 + i % 4, seed, link) for i, (seed, link) in enumerate(
-    (seed, link) for link in LINKS for seed in range(8))]
+    (seed, link) for link in LINKS for seed in range(7))]
 
 
 class TrackingLag:

@@ -122,6 +122,7 @@ collision_avoidance:
   apf_cbf: {pair_delta: 0.3, obstacle_delta: 0.1, decay_rate_per_s: 1.0}
   apf: {gain_m4ps: 300000000.0}
   cone_cbf: {reference_fraction: 0.8, lag_allowance_m: 3.0, return_position_per_s2: 1.0, return_velocity_per_s: 2.0}
+  layered: {lag_allowance_m: 6.0, vertical_lag_allowance_m: 1.0}   # --avoidance layered: altitude layers
 communication:
   trigger:
     policy: dynamic

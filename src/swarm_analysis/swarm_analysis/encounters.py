@@ -43,9 +43,11 @@ LINKS: dict[str, dict] = {
     "30 % loss + 100 ms": {"drop": {"model": "independent", "probability": 0.3}, "delay": {"fixed_s": 0.1}},
     "50 % bursts + 200 ms": {"drop": {"model": "gilbert_elliott", "good_to_bad": 0.2, "bad_to_good": 0.2},
                              "delay": {"fixed_s": 0.2}},
+    "uav1 silent + 200 ms": {"silence": [{"aircraft": "uav1", "at_s": 5.0}], "delay": {"fixed_s": 0.2}},
 }
-"""The links of the matrix (`faults:` sections): delays with jitter, independent loss, and
-Gilbert-Elliott bursts of mean length 5 messages at a mean loss of 50 %."""
+"""The links of the matrix (`faults:` sections): delays with jitter, independent loss,
+Gilbert-Elliott bursts of mean length 5 messages at a mean loss of 50 %, and a neighbour that goes
+silent for good 5 s in (its radio: it flies on) over a 200 ms link."""
 
 
 def first_encounter_s(starts_m: np.ndarray, velocities_mps: np.ndarray, range_m: float) -> float:

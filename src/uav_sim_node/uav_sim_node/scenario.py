@@ -338,6 +338,11 @@ def _avoidance(file: ScenarioFile, raw: dict, guidance, override: Optional[str])
     if config.method in CIRCULAR_METHODS and not isinstance(guidance, CircularFormationConfig):
         raise ScenarioError(key, config.method, f"none or one of {', '.join(REFERENCE_CORRECTIONS)} with guidance.type {guidance.type} "
                                                 "(paper 000's fields act on the circular formation's course and speed)")
+    if config.method == "layered" and file.communication.stale.after_s is not None:
+        raise ScenarioError("communication.stale.after_s", file.communication.stale.after_s,
+                            "no value with the layered method: it protects a silent neighbour from the reference it committed "
+                            "to, which does not grow stale (collision_avoidance.layers); a growing sphere would only push the "
+                            "others away")
     if config.reference_limits is not None and config.reference_limits.min_airspeed_mps > file.formation.speed_mps:
         raise ScenarioError("collision_avoidance.reference_limits.min_airspeed_mps", config.reference_limits.min_airspeed_mps,
                             f"a speed the formation flies at, ≤ {file.formation.speed_mps:g} m/s (the corrected reference may not fly slower)")
