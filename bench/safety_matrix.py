@@ -4,6 +4,7 @@ paper 001's APF-CBF (`apf_cbf`) on encounters of many aircraft at once over faul
     .venv/bin/python bench/safety_matrix.py                       # the whole matrix (hours)
     .venv/bin/python bench/safety_matrix.py --methods layered --seeds 4 --workers 2
     .venv/bin/python bench/safety_matrix.py --table               # the table of what is in the results
+    .venv/bin/python bench/safety_matrix.py --cost                # filter and step cost at N = 16, alone on the machine
 
 Cases: N ∈ {4, 8, 16} × geometry (`swarm_analysis.encounters`: swap, head_on, converging,
 overtaking, random; odd seeds with an obstacle on uav1's leg) × link (`encounters.LINKS`: none;
@@ -67,10 +68,10 @@ class Measures:
         pass
 
 
-def timed(decide, durations: list):
-    def wrapper(k):
+def timed(call, durations: list):
+    def wrapper(*args, **kwargs):
         start = time.perf_counter()
-        out = decide(k)
+        out = call(*args, **kwargs)
         durations.append(time.perf_counter() - start)
         return out
     return wrapper
@@ -110,6 +111,33 @@ def fly(geometry: str, n: int, seed: int, link: str, method: str) -> dict:
             "forced_per_aircraft_s": sum(c.forced for c in counters) / aircraft_seconds,
             "step_p50_ms": 1e3 * float(np.percentile(durations, 50)), "step_p99_ms": 1e3 * float(np.percentile(durations, 99)),
             "wall_s": wall_s}
+
+
+def cost(method: str) -> dict:
+    """The filter call (`correct_for`) and the whole step (`decide`) of every aircraft of the swap of
+    16 through one point over 200 ms (seed 1, with the obstacle), p50 / p99 / max in ms: run alone on
+    a quiet machine, as a benchmark."""
+    from swarm_analysis.encounters import LINKS, EncounterCase
+    from uav_sim_node.runner import InProcessSwarm
+    from uav_sim_node.scenario import resolve
+
+    base = yaml.safe_load(BASE.read_text())
+    base["collision_avoidance"]["layered"] = LAYERS
+    scenario = resolve(yaml.safe_dump(EncounterCase("swap", 16, 1).scenario(base, LINKS["200 ms"])), avoidance=method)
+    started = time.perf_counter()
+    swarm = InProcessSwarm(scenario)
+    build_s = time.perf_counter() - started
+    filter_calls: list[float] = []
+    steps: list[float] = []
+    for agent in swarm.agents:
+        agent.guidance.correction.correct_for = timed(agent.guidance.correction.correct_for, filter_calls)
+        agent.decide = timed(agent.decide, steps)
+    swarm.run()
+
+    def spread(durations):
+        return {"p50_ms": 1e3 * float(np.percentile(durations, 50)), "p99_ms": 1e3 * float(np.percentile(durations, 99)),
+                "max_ms": 1e3 * float(np.max(durations)), "samples": len(durations)}
+    return {"build_s": build_s, "filter": spread(filter_calls), "step": spread(steps)}
 
 
 def run_case(args) -> tuple[str, dict]:
@@ -161,7 +189,17 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=4, help="seeds 0..S-1 per cell (default 4: 420 cases per method)")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
     parser.add_argument("--table", action="store_true", help="print the table of the results so far and stop")
+    parser.add_argument("--cost", action="store_true", help="time the filter and the step of each method at N = 16 "
+                                                             "(bench/results/safety_cost.json) and stop")
     args = parser.parse_args()
+    if args.cost:
+        costs = {"commit": revision(REPO), "case": "swap|16|1|200 ms", **{m: cost(m) for m in args.methods}}
+        (RESULTS.parent / "safety_cost.json").write_text(json.dumps(costs, indent=1) + "\n")
+        for m in args.methods:
+            f, st = costs[m]["filter"], costs[m]["step"]
+            print(f"{m:9s} filter p50 {f['p50_ms']:.3f} p99 {f['p99_ms']:.3f} max {f['max_ms']:.2f} ms; "
+                  f"step p50 {st['p50_ms']:.3f} p99 {st['p99_ms']:.3f} ms; build {costs[m]['build_s']:.2f} s")
+        return
     previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
     results = previous.get("results", {})
     if args.table:

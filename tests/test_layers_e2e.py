@@ -30,7 +30,7 @@ def scenario_file(tmp_path_factory):
     base = yaml.safe_load(PAPER001_SCENARIO.read_text())
     base["collision_avoidance"]["layered"] = {"lag_allowance_m": 6.0, "vertical_lag_allowance_m": 1.0}
     base["collision_avoidance"]["method"] = "layered"
-    raw = EncounterCase("swap", 16, 1, meet_s=12.0, after_s=3.0).scenario(base, FAULTS)
+    raw = EncounterCase("swap", 16, 1, meet_s=10.0, after_s=2.0).scenario(base, FAULTS)  # the layers reached by 8.7 s
     path = tmp_path_factory.mktemp("layers") / "swap16.yaml"
     path.write_text(yaml.safe_dump(raw))
     return path

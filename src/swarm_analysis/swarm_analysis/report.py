@@ -8,8 +8,8 @@ import math
 from .results import RunStats
 from .tables import Column, fmt, render
 
-AVOIDANCE_NAMES = {"apf_cbf": "APF-CBF", "apf": "APF", "cone_cbf": "collision-cone CBF", "apffcm": "APFfCM", "standard_apf": "standard APF",
-                   "none": "no avoidance"}
+AVOIDANCE_NAMES = {"apf_cbf": "APF-CBF", "apf": "APF", "cone_cbf": "collision-cone CBF", "layered": "altitude layers", "apffcm": "APFfCM",
+                   "standard_apf": "standard APF", "none": "no avoidance"}
 OBSERVER_NAMES = {"fwnn": "FWNN", "neural": "plain NN", "none": "no observer"}
 
 AIRCRAFT_LABEL = Column("aircraft", lambda r: r[0], width=9, left=True)
