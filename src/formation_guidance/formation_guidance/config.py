@@ -42,6 +42,13 @@ AIRCRAFT_ID = re.compile(r"^uav([1-9][0-9]*)$")
 
 # ----------------------------------------------------------------------------- formations
 
+def moving(velocity_mps):
+    """A velocity validator: a fixed-wing cannot hover."""
+    if math.hypot(*velocity_mps) == 0.0:
+        raise ValueError("a non-zero velocity (a fixed-wing cannot hover)")
+    return velocity_mps
+
+
 class OrbitConfig(Config):
     """The circular formation of paper 000: slot k of N at phase s·2π(k−1)/N on one orbit (uavK+1's
     slot 360°/N ahead of uavK's), or where `slots_deg` puts each aircraft's.
@@ -101,12 +108,7 @@ class FormationChangeConfig(Config):
     time_constant_s: float = Field(gt=0.0, description="τ of the exponential transitions between stages (s)")
     offsets_m: dict[str, list[Vector3]] = Field(description="per aircraft id, one slot offset (ENU, m) from the centre per stage")
 
-    @field_validator("velocity_mps")
-    @classmethod
-    def _moving(cls, velocity):
-        if math.hypot(*velocity) == 0.0:
-            raise ValueError("a non-zero formation velocity (a fixed-wing cannot hover)")
-        return velocity
+    _moving = field_validator("velocity_mps")(classmethod(lambda cls, velocity: moving(velocity)))
 
     @field_validator("stage_times_s")
     @classmethod
@@ -141,12 +143,7 @@ class LegConfig(Config):
     start_m: Vector3 = Field(description="where the aircraft's desired position is at t = 0 (ENU, m)")
     velocity_mps: Vector3 = Field(description="its constant velocity (ENU, m/s), not zero: a fixed-wing cannot hover")
 
-    @field_validator("velocity_mps")
-    @classmethod
-    def _moving(cls, velocity):
-        if math.hypot(*velocity) == 0.0:
-            raise ValueError("a non-zero velocity (a fixed-wing cannot hover)")
-        return velocity
+    _moving = field_validator("velocity_mps")(classmethod(lambda cls, velocity: moving(velocity)))
 
 
 class StraightLegsConfig(Config):
