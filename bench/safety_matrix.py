@@ -5,6 +5,7 @@ paper 001's APF-CBF (`apf_cbf`) on encounters of many aircraft at once over faul
     .venv/bin/python bench/safety_matrix.py --methods layered --seeds 4 --workers 2
     .venv/bin/python bench/safety_matrix.py --table               # the table of what is in the results
     .venv/bin/python bench/safety_matrix.py --cost                # filter and step cost at N = 16, alone on the machine
+    .venv/bin/python bench/safety_matrix.py --crossings           # the swap-sides crossings of 6 and 12 aircraft
 
 Cases: N ∈ {4, 8, 16} × geometry (`swarm_analysis.encounters`: swap, head_on, converging,
 overtaking, random; odd seeds with an obstacle on uav1's leg) × link (`encounters.LINKS`: none;
@@ -140,6 +141,44 @@ def cost(method: str) -> dict:
     return {"build_s": build_s, "filter": spread(filter_calls), "step": spread(steps)}
 
 
+CROSSINGS = REPO / "ros_ws" / "config" / "crossing_swap.yaml"
+CROSSING_LINKS = {"none": None, "200 ms": {"delay": {"fixed_s": 0.2}},
+                  "30 % loss + 100 ms": {"drop": {"model": "independent", "probability": 0.3}, "delay": {"fixed_s": 0.1}}}
+
+
+def crossing(aircraft: int) -> dict:
+    """The swap-sides crossing of `crossing_swap.yaml` (6 aircraft line abreast 50 m apart, each to its
+    mirrored slot, an obstacle 10 m above uav3's new lane), or the same with 12 lanes."""
+    raw = yaml.safe_load(CROSSINGS.read_text())
+    if aircraft == 6:
+        return raw
+    lanes = [25.0 * (aircraft - 1) - 50.0 * k for k in range(aircraft)]
+    template = raw["aircraft"][0]
+    raw["formation"]["offsets_m"] = {f"uav{k + 1}": [[0.0, y, 0.0], [0.0, -y, 0.0]] for k, y in enumerate(lanes)}
+    raw["aircraft"] = [{**template, "id": f"uav{k + 1}", "initial": {**template["initial"], "position_m": [0.0, y, 0.0]}}
+                       for k, y in enumerate(lanes)]
+    raw["communication"]["graph"]["pinned"] = {f"uav{k + 1}": 1.0 for k in range(aircraft)}
+    raw["obstacles"] = [{"center_m": [5000.0, -lanes[2], 10.0], "radius_m": 15.0}]
+    return raw
+
+
+def fly_crossing(aircraft: int, link: str, method: str) -> dict:
+    from swarm_analysis.crossings import Approaches
+    from uav_sim_node.runner import InProcessSwarm
+    from uav_sim_node.scenario import resolve
+
+    raw = crossing(aircraft)
+    if CROSSING_LINKS[link]:
+        raw["faults"] = {"seed": 1, **CROSSING_LINKS[link]}
+    scenario = resolve(yaml.safe_dump(raw), avoidance=method)
+    swarm = InProcessSwarm(scenario)
+    approaches = Approaches(scenario)
+    swarm.run([approaches])
+    pair_m, pair, at_s = approaches.closest_pair()
+    return {"closest_pair_m": pair_m, "pair": pair, "at_s": at_s, "closest_obstacle_m": float(approaches.obstacle_m.min()),
+            "fallbacks": sum(agent.guidance.correction.status.fallbacks for agent in swarm.agents)}
+
+
 def run_case(args) -> tuple[str, dict]:
     return key(*args), fly(*args)
 
@@ -191,7 +230,20 @@ def main() -> None:
     parser.add_argument("--table", action="store_true", help="print the table of the results so far and stop")
     parser.add_argument("--cost", action="store_true", help="time the filter and the step of each method at N = 16 "
                                                              "(bench/results/safety_cost.json) and stop")
+    parser.add_argument("--crossings", action="store_true", help="fly the swap-sides crossings of 6 and 12 aircraft "
+                                                                  "(bench/results/safety_crossings.json) and stop")
     args = parser.parse_args()
+    if args.crossings:
+        cases = list(itertools.product((6, 12), CROSSING_LINKS, args.methods))
+        with ProcessPoolExecutor(args.workers) as pool:
+            flown = dict(zip(cases, pool.map(fly_crossing, *zip(*cases))))
+        (RESULTS.parent / "safety_crossings.json").write_text(json.dumps(
+            {"commit": revision(REPO), "r_min_pair_m": 9.0, "r_min_obstacle_m": 49.5,
+             "results": {f"{n}|{link}|{m}": r for (n, link, m), r in flown.items()}}, indent=1) + "\n")
+        for (n, link, m), r in flown.items():
+            print(f"{n:2d} aircraft  {link:20s} {m:9s} closest pair {r['closest_pair_m']:6.2f} m ({r['pair']} at {r['at_s']:.1f} s)  "
+                  f"obstacle {r['closest_obstacle_m']:6.2f} m  fallbacks {r['fallbacks']}")
+        return
     if args.cost:
         costs = {"commit": revision(REPO), "case": "swap|16|1|200 ms", **{m: cost(m) for m in args.methods}}
         (RESULTS.parent / "safety_cost.json").write_text(json.dumps(costs, indent=1) + "\n")

@@ -27,7 +27,7 @@ from conftest import PAPER001_SCENARIO
 from swarm_analysis.crossings import Approaches
 from swarm_analysis.encounters import GEOMETRIES, LINKS, EncounterCase
 from uav_sim_node.runner import InProcessSwarm
-from uav_sim_node.scenario import resolve
+from uav_sim_node.scenario import ScenarioError, resolve
 
 BASE = yaml.safe_load(PAPER001_SCENARIO.read_text())
 LAYERS = {"lag_allowance_m": 6.0, "vertical_lag_allowance_m": 1.0}
@@ -70,3 +70,12 @@ def test_layers_keep_every_pair_and_obstacle_clear_on_a_faulty_link(geometry, ai
     statuses = [agent.guidance.correction.status for agent in swarm.agents]
     assert sum(s.envelope_exits for s in statuses) == 0
     assert sum(agent.gate.counters.forced for agent in swarm.agents) == 0
+
+
+def test_the_layers_refuse_a_stale_neighbour_rule():
+    """A silent neighbour flies its committed reference: there is nothing to grow stale."""
+    raw = EncounterCase("swap", 3, 0, meet_s=10.0, after_s=4.0).scenario(BASE)
+    raw["communication"]["stale"] = {"after_s": 1.0}
+    with pytest.raises(ScenarioError) as err:
+        resolve(yaml.safe_dump(raw), avoidance="layered")
+    assert err.value.key == "communication.stale.after_s"

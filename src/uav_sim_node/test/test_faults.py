@@ -49,6 +49,20 @@ def test_independent_drop_rate(p):
     assert abs(lost / n - p) < five_sigma(p, n)
 
 
+def test_a_silenced_radio_loses_every_broadcast_of_its_window_and_draws_as_before():
+    """uav2 silent from 1.0 s for 0.5 s (steps 50..74): those broadcasts are lost at the receiver,
+    every other one arrives as on the same link without the silence (the stream is drawn alike)."""
+    section = {"delay": {"fixed_s": 0.04, "jitter_s": 0.02}}
+    silent = FaultsConfig.model_validate({**section, "silence": [{"aircraft": "uav2", "at_s": 1.0, "for_s": 0.5}]})
+    faults = LinkFaults(silent, DT, link_rng(0, 1, 2), silent.silent_steps("uav2", DT))
+    plain = link(0, **section)
+    for j in range(200):
+        steps, unsilenced = faults.delivery_steps(j), plain.delivery_steps(j)
+        assert steps == ([] if 50 <= j <= 74 else unsilenced), j
+    assert silent.silent_steps("uav1", DT) == ()
+    assert FaultsConfig.model_validate({"silence": [{"aircraft": "uav3", "at_s": 2.0}]}).silent_steps("uav3", DT) == ((100, math.inf),)
+
+
 def test_gilbert_elliott_stationary_loss_and_burst_length():
     g2b, b2g = 0.05, 0.25
     faults = link(11, drop={"model": "gilbert_elliott", "good_to_bad": g2b, "bad_to_good": b2g, "loss_good": 0.0, "loss_bad": 1.0})
@@ -233,6 +247,8 @@ def test_a_killed_aircraft_takes_no_step_after_its_time_and_the_others_go_on():
     ("freeze=[{aircraft: uav1, at_s: 1.0}]", "faults.freeze[0].for_s"),
     ("drop", "--faults"),
     ("delay.typo_s=1", "faults.delay.typo_s"),
+    ("silence=[{aircraft: uav9, at_s: 1.0}]", "faults.silence[0].aircraft"),
+    ("silence=[{aircraft: uav1, at_s: 500.0}]", "faults.silence[0].at_s"),
 ])
 def test_invalid_faults_name_the_key(faults, key):
     with pytest.raises(ScenarioError) as err:
