@@ -77,8 +77,7 @@ symmetric encounters need no tie-break and no message.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -89,7 +88,7 @@ from .cone_correction import AccelerationQP
 from .correction import CorrectedReference, OwnState
 from .envelope import wind_axes
 from .potentials import Spheres
-from .safety_qp import FALLBACK, PASS_THROUGH, RELAXATION_WEIGHT, FilterStatus, positive_finite
+from .safety_qp import PASS_THROUGH, RELAXATION_WEIGHT, FilterStatus, positive_finite
 
 BRAKING_SHARE = 0.8
 """The part of the braking acceleration the law's braking curve w = √(2 · share · a |ε|) assumes:
@@ -218,7 +217,7 @@ class LayerPlan:
     """The committed references of every aircraft (N×(K+1)×3 each), whether each was engaged at
     each step, the layers, the look-ahead steps per aircraft, the plan's obstacle fallbacks per
     aircraft, and the certificate: the smallest separation margin per aircraft and step (m,
-`_separations`)."""
+    `_separations`)."""
 
     positions_m: np.ndarray
     velocities_mps: np.ndarray
@@ -229,7 +228,6 @@ class LayerPlan:
     lookahead_steps: np.ndarray
     fallbacks: np.ndarray
     separation_m: np.ndarray
-    feedforward_mps2: np.ndarray = field(repr=False, default=None)
 
 
 def plan_layers(desired: DesiredTracks, obstacles: Spheres, pair_minimum_m: float, obstacle_minimum_m, step_s: float,
@@ -251,11 +249,11 @@ def plan_layers(desired: DesiredTracks, obstacles: Spheres, pair_minimum_m: floa
     positions = np.concatenate((horizontal, vertical[..., None]), axis=2)
     velocities = np.concatenate((horizontal_rate, vertical_rate[..., None]), axis=2)
     accelerations = np.concatenate((horizontal_accel, vertical_accel[..., None]), axis=2)
-    between = 0.25 * float(np.abs(accelerations).max(initial=0.0)) * step_s ** 2  # ⅛ |Δa| dt², |Δa| ≤ 2 max|a|
+    between = 0.25 * float(np.linalg.norm(accelerations, axis=2).max(initial=0.0)) * step_s ** 2  # ⅛ |Δa| dt², |Δa| ≤ 2 max|a|
     separation = _separations(positions, ids, pair_minimum_m + 2.0 * settings.lag_allowance_m + between,
                               pair_minimum_m + 2.0 * settings.vertical_lag_allowance_m + between, step_s)
     _certify_obstacles(horizontal, obstacles, obstacle_cones - settings.sampling_allowance_m + 0.5 * between, ids, step_s)
-    return LayerPlan(positions, velocities, accelerations, desired, engaged, layers, lookahead, fallbacks, separation, feedforward)
+    return LayerPlan(positions, velocities, accelerations, desired, engaged, layers, lookahead, fallbacks, separation)
 
 
 def _track_axes(velocities_mps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
