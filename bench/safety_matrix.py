@@ -210,11 +210,11 @@ def table(results: dict) -> str:
     return "\n".join(rows)
 
 
-def save(results: dict, meta: dict) -> None:
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    temporary = RESULTS.with_suffix(".json.part")
+def save(results: dict, meta: dict, out: Path) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    temporary = out.with_suffix(".json.part")
     temporary.write_text(json.dumps({**meta, "cases_done": len(results), "results": dict(sorted(results.items()))}, indent=1) + "\n")
-    os.replace(temporary, RESULTS)
+    os.replace(temporary, out)
 
 
 def main() -> None:
@@ -227,6 +227,7 @@ def main() -> None:
     parser.add_argument("--links", nargs="+", default=list(LINKS), choices=list(LINKS))
     parser.add_argument("--seeds", type=int, default=4, help="seeds 0..S-1 per cell (default 4: 420 cases per method)")
     parser.add_argument("--workers", type=int, default=os.cpu_count())
+    parser.add_argument("--out", type=Path, default=RESULTS, help="the results file (one per concurrent run: each rewrites its own)")
     parser.add_argument("--table", action="store_true", help="print the table of the results so far and stop")
     parser.add_argument("--cost", action="store_true", help="time the filter and the step of each method at N = 16 "
                                                              "(bench/results/safety_cost.json) and stop")
@@ -252,7 +253,7 @@ def main() -> None:
             print(f"{m:9s} filter p50 {f['p50_ms']:.3f} p99 {f['p99_ms']:.3f} max {f['max_ms']:.2f} ms; "
                   f"step p50 {st['p50_ms']:.3f} p99 {st['p99_ms']:.3f} ms; build {costs[m]['build_s']:.2f} s")
         return
-    previous = json.loads(RESULTS.read_text()) if RESULTS.exists() else {}
+    previous = json.loads(args.out.read_text()) if args.out.exists() else {}
     results = previous.get("results", {})
     if args.table:
         print(table(results))
@@ -262,13 +263,13 @@ def main() -> None:
     todo = [c for c in itertools.product(args.geometries, args.aircraft, range(args.seeds), args.links, args.methods)
             if key(*c) not in results]
     todo.sort(key=lambda c: (c[4] != "layered", c[1]))  # the new layer first, small swarms first
-    print(f"{len(todo)} cases to fly ({len(results)} already in {RESULTS.relative_to(REPO)})", flush=True)
+    print(f"{len(todo)} cases to fly ({len(results)} already in {args.out})", flush=True)
     with ProcessPoolExecutor(args.workers) as pool:
         futures = [pool.submit(run_case, c) for c in todo]
         for done, future in enumerate(as_completed(futures), 1):
             name, result = future.result()
             results[name] = result
-            save(results, meta)
+            save(results, meta, args.out)
             outcome = result.get("refused") or f"pair/r̲ {result['pair_over_minimum']:.2f}{' VIOLATED' if violated(result) else ''}"
             print(f"[{done}/{len(todo)}] {name}: {outcome}", flush=True)
     print(table(results))
