@@ -187,15 +187,16 @@ def violated(result: dict) -> bool:
     return result["pair_over_minimum"] < 1.0 or (result["obstacle_over_minimum"] or np.inf) < 1.0
 
 
-def table(results: dict) -> str:
+def table(results: dict, methods=METHODS) -> str:
     """Per method and link: cases, cases with a violation, refusals, the closest pair and obstacle
     over their minimum, cases with fallbacks, broadcasts and forced broadcasts per aircraft-second,
-    the step's compute p50/p99 (the worst case's p99)."""
+    the step's median compute (the matrix runs in parallel: its p99 measures the machine's load,
+    which `--cost` leaves out)."""
     from swarm_analysis.encounters import LINKS
 
     rows = [f"| method | link | cases | violating | refused | min pair/r̲ | min obstacle/r̲ | w/ fallbacks | bcast/aircraft-s "
-            f"(forced) | step p50 / p99 ms |", "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
-    for method, link in itertools.product(METHODS, LINKS):
+            f"(forced) | step p50 ms |", "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for method, link in itertools.product(methods, LINKS):
         cell = [r for k, r in results.items() if k.split("|")[3] == link and k.split("|")[4] == method]
         flown = [r for r in cell if "refused" not in r]
         if not cell:
@@ -206,7 +207,7 @@ def table(results: dict) -> str:
                     f"{min(obstacles, default=float('nan')):.2f} | {sum(r['fallbacks'] > 0 for r in flown)} | "
                     f"{np.mean([r['broadcasts_per_aircraft_s'] for r in flown]):.1f} "
                     f"({np.mean([r['forced_per_aircraft_s'] for r in flown]):.1f}) | "
-                    f"{np.median([r['step_p50_ms'] for r in flown]):.2f} / {max(r['step_p99_ms'] for r in flown):.2f} |")
+                    f"{np.median([r['step_p50_ms'] for r in flown]):.2f} |")
     return "\n".join(rows)
 
 
