@@ -26,7 +26,8 @@ reference (p_ref, v_ref, a_ref) on the step grid, in two independent parts:
   time-optimal law (`vertical_acceleration`: climb ≤ a_up, descent ≤ a_down, vertical speed ≤ w_max).
   Aircraft i is engaged at step k when some other aircraft's horizontal reference comes within
   R_h of its own during [t_k, t_k + T_i], T_i the time the law needs to reach the layer from
-  wherever it may be (`move_times_s`).
+  rest at its desired altitude (`move_times_s`); two engagements less than 2 T_i apart are
+  joined, so that an aircraft is never caught on its way back, moving away from its layer.
 
 No input of either part is heard over the link: the references are committed intent that travels
 in the scenario, not in the broadcasts. Broadcasts still carry what the formation law needs
@@ -55,7 +56,8 @@ Envelope (what the guarantee assumes; nothing about the link)
   acceleration envelope (checked every step: `LayerStatus.envelope_exits`).
 - The desired trajectories and obstacles are the scenario's, known to all, and the first
   encounter of each aircraft comes after its move time (else the certificate fails at start-up).
-- The layers fit the airspace: N aircraft span (N − 1) Δz (16 aircraft at the defaults: 240 m).
+- The layers fit the airspace: N aircraft span (N − 1) Δz (16 aircraft with r̲ = 9 m, e_z = 1 m:
+  Δz = 12 m, 180 m).
 - Obstacle encounters one at a time per aircraft (the cone's envelope); gates narrower than two
   cones fail the certificate.
 Inside it, any delay, jitter, loss (independent or in bursts), duplication, reordering and any
