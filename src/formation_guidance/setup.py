@@ -11,7 +11,7 @@ setup(
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
     ],
-    install_requires=["numpy", "pydantic>=2", "collision_avoidance"],
+    install_requires=["numpy", "pydantic>=2", "collision_avoidance", "event_comm"],
     python_requires=">=3.10",
     zip_safe=True,
 )
