@@ -75,7 +75,19 @@ with ΔA = 2 × 37 m/s²), and the cone's miss distance moves τ ΔA d with it (
 16 aircraft meeting at once the pairwise rows have no common solution at 200 m/s, where a 90° turn
 takes 6.5 s. A vertical layer per aircraft is a backup common to all aircraft that is feasible for
 any number of encounters and any horizontal geometry, head-on included, and decided by rule, so
-symmetric encounters need no tie-break and no message.
+symmetric encounters need no tie-break and no message. Measured (`bench/safety_matrix.py`: 4, 8
+and 16 aircraft meeting at once in five geometries at 200 m/s, paper 001's stack; cases with a
+pair inside r̲_ij or an obstacle inside r̲_ik, continuous; the baselines on seed 0 only):
+
+    link                        layers (this)      collision cone     APF-CBF (paper 001)
+    none                        0 / 60             5 / 15             14 / 15
+    100 / 200 / 300 ms          0 / 180            12 / 35            32 / 35
+    30 % loss (+ 100 ms)        0 / 120            9 / 25             23 / 25
+    50 % bursts + 200 ms        0 / 60             7 / 15             14 / 15
+    a radio silent + 200 ms     0 / 60             3 / 10             9 / 10
+    closest pair / r̲_ij         1.30               0.00               0.01
+    broadcasts / aircraft-s     11.2 (none forced) 10.2 (2.1 forced)  7.7
+    step p99 at N = 16 (alone)  0.61 ms            2.51 ms            1.18 ms
 """
 from __future__ import annotations
 
