@@ -204,7 +204,7 @@ def table(results: dict, methods=METHODS) -> str:
         obstacles = [r["obstacle_over_minimum"] for r in flown if r["obstacle_over_minimum"] is not None]
         rows.append(f"| {method} | {link} | {len(cell)} | {sum(violated(r) for r in flown)} | {len(cell) - len(flown)} | "
                     f"{min((r['pair_over_minimum'] for r in flown), default=float('nan')):.2f} | "
-                    f"{min(obstacles, default=float('nan')):.2f} | {sum(r['fallbacks'] > 0 for r in flown)} | "
+                    f"{f'{min(obstacles):.2f}' if obstacles else '–'} | {sum(r['fallbacks'] > 0 for r in flown)} | "
                     f"{np.mean([r['broadcasts_per_aircraft_s'] for r in flown]):.1f} "
                     f"({np.mean([r['forced_per_aircraft_s'] for r in flown]):.1f}) | "
                     f"{np.median([r['step_p50_ms'] for r in flown]):.2f} |")
