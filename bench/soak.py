@@ -19,7 +19,6 @@ import argparse
 import json
 import os
 import re
-import signal
 import subprocess
 import sys
 import tempfile
@@ -38,14 +37,6 @@ SUMMARY_LINE = re.compile(r"^(FAILED|ERROR) (\S+)")
 CLOSING_LINE = re.compile(r"^=+ (.*\b(passed|failed|error|errors|skipped)\b.*) =+$")
 
 
-def default_signal_handlers() -> None:
-    """SIGINT and SIGTERM at their defaults in the phase, as under `make test` in a terminal: a soak
-    started in the background of a shell inherits SIGINT ignored, which the launcher's Ctrl-C
-    tests would inherit too (a shell cannot trap a signal it was started ignoring)."""
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, signal.SIG_DFL)
-
-
 def fresh_clone(scratch: Path, name: str) -> Path:
     """A clone of HEAD with its own venv, as CI makes one."""
     clone = scratch / name
@@ -59,8 +50,7 @@ def run_phase(clone: Path, phase: str, log: Path) -> dict:
     env = dict(os.environ, CI="true")
     started = time.monotonic()
     with open(log, "w") as out:
-        done = subprocess.run(PHASES[phase], cwd=clone, env=env, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                              preexec_fn=default_signal_handlers)
+        done = subprocess.run(PHASES[phase], cwd=clone, env=env, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     lines = log.read_text(errors="replace").splitlines()
     failed = sorted({m[2] for line in lines if (m := SUMMARY_LINE.match(line))})
     return {"exit": done.returncode, "wall_s": round(time.monotonic() - started, 1),

@@ -75,11 +75,6 @@ def dds_env():
         release(domain)
 
 
-def default_signal_handlers() -> None:
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, signal.SIG_DFL)
-
-
 class Processes:
     """Popen wrapper that remembers every process (and its process group) to kill it at the end."""
 
@@ -87,10 +82,7 @@ class Processes:
         self.started: list[subprocess.Popen] = []
 
     def start(self, args, **kwargs) -> subprocess.Popen:
-        """The process in a session of its own, with SIGINT and SIGTERM at their defaults: a suite run
-        in the background of a shell inherits SIGINT ignored, and a shell cannot trap a signal it was
-        started ignoring, so a Ctrl-C test would find the launcher deaf."""
-        proc = subprocess.Popen([str(a) for a in args], start_new_session=True, preexec_fn=default_signal_handlers, **kwargs)
+        proc = subprocess.Popen([str(a) for a in args], start_new_session=True, **kwargs)
         self.started.append(proc)
         return proc
 
