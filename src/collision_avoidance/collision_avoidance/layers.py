@@ -466,9 +466,6 @@ class LayeredReferenceCorrection:
     are heard to do; `status` counts steps, pass-throughs, the plan's obstacle fallbacks, steps
     engaged and envelope exits, and keeps the smallest separation margin of the step (m)."""
 
-    shares_references = False
-    """Receivers need not predict this reference from broadcasts: they compute it themselves."""
-
     def __init__(self, plan: LayerPlan, index: int, reference_fraction: float):
         self.plan, self.index = plan, index
         self.reference_fraction = reference_fraction
