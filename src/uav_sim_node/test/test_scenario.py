@@ -300,3 +300,16 @@ def test_missing_file(tmp_path):
 
     with pytest.raises(ScenarioError, match="expected a readable file"):
         load(tmp_path / "nope.yaml")
+
+
+def test_every_guidance_type_has_its_builder_and_no_other_falls_back():
+    from formation_guidance.config import CircularFormationConfig, ReferenceTrackingConfig, SlidingModeConfig
+    from uav_sim_node.agent import (build_circular_formation, build_formation_guidance, build_reference_tracker,
+                                    guidance_builder)
+
+    builders = {SlidingModeConfig: build_formation_guidance, CircularFormationConfig: build_circular_formation,
+                ReferenceTrackingConfig: build_reference_tracker}
+    for config_class, builder in builders.items():
+        assert guidance_builder(config_class.model_construct()) is builder
+    with pytest.raises(TypeError, match="expected a sliding_mode, circular_formation or reference_tracking"):
+        guidance_builder(object())

@@ -19,7 +19,7 @@ from collision_avoidance import (DesiredTracks, LayeredReferenceCorrection, Laye
 from event_comm import BroadcastGate, BroadcastReport, NeighbourTable, estimator_named
 from formation_guidance import FormationGuidance, Reference, ReferenceTracker
 from formation_guidance.circular_formation import CircularFormationGuidance, Orbit
-from formation_guidance.config import CircularFormationConfig, PathFollowingConfig, SlidingModeConfig
+from formation_guidance.config import CircularFormationConfig, PathFollowingConfig, ReferenceTrackingConfig, SlidingModeConfig
 from formation_guidance.path_following import PathFollowingGuidance, run_out, segments_through_poses
 
 from .config import plant_of
@@ -104,12 +104,16 @@ def build_agent(scenario: Scenario, aircraft_id: str, route_poses: Optional[np.n
 
 
 def guidance_builder(guidance):
-    """The builder of the scenario's guidance type: paper 001's, paper 000's or the skeleton's tracker."""
+    """The builder of the scenario's guidance type: paper 001's, paper 000's or the skeleton's
+    tracker; TypeError for any other (no guidance falls back to another silently)."""
     if isinstance(guidance, SlidingModeConfig):
         return build_formation_guidance
     if isinstance(guidance, CircularFormationConfig):
         return build_circular_formation
-    return build_reference_tracker
+    if isinstance(guidance, ReferenceTrackingConfig):
+        return build_reference_tracker
+    raise TypeError(f"guidance {type(guidance).__name__}: expected a sliding_mode, circular_formation or reference_tracking "
+                    "section (path_following is built from its route)")
 
 
 def _stale_growth_mps(scenario: Scenario) -> float:
