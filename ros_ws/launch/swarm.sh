@@ -310,7 +310,11 @@ if [ -n "$foxglove_port" ]; then
   echo "live view: ws://$foxglove_host:$foxglove_port (open it in Foxglove: Open connection > Foxglove WebSocket)" >&2
 fi
 if [ "$mode" = lockstep ]; then
-  "${super_client[@]}" "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${swarm_ros[@]}" $(enclave_of clock) "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
+  # the fault injector follows the ticks: the clock waits for it too, or a fast run ends before it can act
+  injector_readers=0
+  [ "$process_faults" = yes ] && injector_readers=1
+  clock_ros=("${swarm_ros[@]/#witnesses:=*/witnesses:=$((witnesses + injector_readers))}")
+  "${super_client[@]}" "$PY" -m uav_sim_node.nodes.clock "${common[@]}" "${clock_ros[@]}" $(enclave_of clock) "${ros_args[@]}" >"$run_dir/logs/clock.log" 2>&1 &
   pids+=($!) role_of[$!]=clock
 fi
 for id in "${ids[@]}"; do

@@ -3,7 +3,8 @@ in the swarm's namespace:
 
     python -m uav_sim_node.nodes.faults --scenario FILE [overrides] --pid uav1=PID --pid uav2=PID ...
 
-It follows simulated time (`/clock` in lockstep; in real time the wall time since the recorder's
+It follows simulated time (the clock's ticks in lockstep, as a reader the clock waits for before step
+0, so that a fast run cannot outpace its start-up; in real time the wall time since the recorder's
 `swarm/start`) and, at the first time ≥ at_s, sends SIGKILL to a killed aircraft's process, or
 SIGSTOP to a frozen one and SIGCONT `for_s` wall seconds later. It hears the clock, so a kill
 lands a few steps after at_s in lockstep (the clock runs ahead while the signal is on its way):
@@ -44,13 +45,15 @@ class FaultInjector:
         self.sim_time_s = -1.0
         self.start_monotonic = None
         node = session.node
-        if mode == "lockstep":
-            self.subscription = node.create_subscription(wire.Clock, "/clock", self.on_clock, SWARM_QOS)
+        self.step_s = scenario.step_s
+        if mode == "lockstep":  # a tick reader the clock waits for (swarm.sh counts it): no step before it hears
+            self.subscription = node.create_subscription(wire.UInt64MultiArray, "lockstep/tick", self.on_tick, SWARM_QOS)
         else:
             self.subscription = node.create_subscription(wire.Header, "swarm/start", self.on_start, SWARM_QOS)
 
-    def on_clock(self, msg) -> None:
-        self.sim_time_s = wire.seconds_of(msg.clock)
+    def on_tick(self, msg) -> None:
+        """Tick k: the clock's go for step k, at t_k = k dt."""
+        self.sim_time_s = int(msg.data[0]) * self.step_s
 
     def on_start(self, msg) -> None:
         self.start_monotonic = time.monotonic() + (wire.seconds_of(msg.stamp) - time.time())
