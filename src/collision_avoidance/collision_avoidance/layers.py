@@ -101,6 +101,7 @@ from .collision_cone import CollisionCone
 from .cone_correction import AccelerationQP
 from .correction import CorrectedReference, OwnState
 from .envelope import wind_axes
+from .layer_certificate import LayerCertificateError, certify_obstacles, segment_minimum, separation_margins
 from .potentials import Spheres
 from .safety_qp import PASS_THROUGH, RELAXATION_WEIGHT, FilterStatus, positive_finite
 
@@ -222,16 +223,12 @@ class DesiredTracks:
         return self.accelerations_mps2.shape[1] - 1
 
 
-class LayerCertificateError(ValueError):
-    """The layers cannot keep a pair or an obstacle clear in this scenario (`plan_layers`)."""
-
-
 @dataclass(frozen=True)
 class LayerPlan:
     """The committed references of every aircraft (N×(K+1)×3 each), whether each was engaged at
     each step, the layers, the look-ahead steps per aircraft, the plan's obstacle fallbacks per
     aircraft, and the certificate: the smallest separation margin per aircraft and step (m,
-    `_separations`)."""
+    `layer_certificate.separation_margins`)."""
 
     positions_m: np.ndarray
     velocities_mps: np.ndarray
@@ -264,9 +261,9 @@ def plan_layers(desired: DesiredTracks, obstacles: Spheres, pair_minimum_m: floa
     velocities = np.concatenate((horizontal_rate, vertical_rate[..., None]), axis=2)
     accelerations = np.concatenate((horizontal_accel, vertical_accel[..., None]), axis=2)
     between = 0.25 * float(np.linalg.norm(accelerations, axis=2).max(initial=0.0)) * step_s ** 2  # ⅛ |Δa| dt², |Δa| ≤ 2 max|a|
-    separation = _separations(positions, ids, pair_minimum_m + 2.0 * settings.lag_allowance_m + between,
+    separation = separation_margins(positions, ids, pair_minimum_m + 2.0 * settings.lag_allowance_m + between,
                               pair_minimum_m + 2.0 * settings.vertical_lag_allowance_m + between, step_s)
-    _certify_obstacles(horizontal, obstacles, obstacle_cones - settings.sampling_allowance_m + 0.5 * between, ids, step_s)
+    certify_obstacles(horizontal, obstacles, obstacle_cones - settings.sampling_allowance_m + 0.5 * between, ids, step_s)
     return LayerPlan(positions, velocities, accelerations, desired, engaged, layers, lookahead, fallbacks, separation)
 
 
@@ -353,7 +350,7 @@ def _engagement(horizontal_m: np.ndarray, range_m: float, lookahead_steps: np.nd
     close = np.zeros((n, samples), dtype=bool)
     for i, j in zip(*np.triu_indices(n, 1)):
         offsets = horizontal_m[i] - horizontal_m[j]
-        near = _segment_minimum(offsets[:-1], offsets[1:]) < range_m
+        near = segment_minimum(offsets[:-1], offsets[1:]) < range_m
         both = np.zeros(samples, dtype=bool)
         both[:-1] |= near
         both[1:] |= near
@@ -376,14 +373,6 @@ def _join_short_gaps(engaged: np.ndarray, shortest: int) -> None:
     for start, end in zip(on[:-1], on[1:]):
         if 1 < end - start <= shortest:
             engaged[start:end] = True
-
-
-def _segment_minimum(start: np.ndarray, end: np.ndarray) -> np.ndarray:
-    """min over s ∈ [0, 1] of ‖start + s (end − start)‖, row by row."""
-    step = end - start
-    squared = np.einsum("ij,ij->i", step, step)
-    s = np.clip(-np.einsum("ij,ij->i", start, step) / np.where(squared > 0.0, squared, 1.0), 0.0, 1.0)
-    return np.linalg.norm(start + s[:, None] * step, axis=1)
 
 
 def _vertical_plan(desired: DesiredTracks, feedforward: np.ndarray, layers: np.ndarray, engaged: np.ndarray, step_s: float,
@@ -409,46 +398,6 @@ def _vertical_plan(desired: DesiredTracks, feedforward: np.ndarray, layers: np.n
         rejoined = ~engaged[:, min(k + 1, steps)] & (np.abs(c) < REJOIN_M) & (np.abs(c_dot) < REJOIN_MPS)
         c[rejoined], c_dot[rejoined] = 0.0, 0.0
     return out_z, out_w, out_a
-
-
-def _separations(positions_m: np.ndarray, ids, horizontal_m: float, vertical_m: float, step_s: float) -> np.ndarray:
-    """The smallest separation margin of each aircraft's reference per step (N×(K+1), m): over its
-    pairs and the two steps beside it, the larger of (horizontal distance − `horizontal_m`) and
-    (vertical distance − `vertical_m`), each the least over the step (continuous between
-    samples); LayerCertificateError at the first pair with a negative margin."""
-    n, samples = positions_m.shape[:2]
-    smallest = np.full((n, samples), np.inf)
-    for i, j in zip(*np.triu_indices(n, 1)):
-        offsets = positions_m[i] - positions_m[j]
-        across = _segment_minimum(offsets[:-1, :2], offsets[1:, :2]) - horizontal_m
-        up, later = offsets[:-1, 2], offsets[1:, 2]
-        vertical = np.where(up * later <= 0.0, 0.0, np.minimum(np.abs(up), np.abs(later))) - vertical_m
-        margin = np.maximum(across, vertical)
-        short = np.flatnonzero(margin < 0.0)
-        if len(short):
-            k = int(short[0])
-            raise LayerCertificateError(
-                f"the layers cannot keep {ids[i]} and {ids[j]} apart: at t = {k * step_s:.2f} s their references are "
-                f"{across[k] + horizontal_m:.2f} m apart across and {vertical[k] + vertical_m:.2f} m up and down (required "
-                f"{horizontal_m:.2f} m or {vertical_m:.2f} m); an encounter before the move time, more aircraft than the layers "
-                f"hold, or an obstacle manoeuvre into a neighbour's lane")
-        per_step = np.minimum(np.append(margin, np.inf), np.append(np.inf, margin))
-        smallest[i], smallest[j] = np.minimum(smallest[i], per_step), np.minimum(smallest[j], per_step)
-    return smallest
-
-
-def _certify_obstacles(horizontal_m: np.ndarray, obstacles: Spheres, required_m: np.ndarray, ids, step_s: float) -> None:
-    for o in range(len(obstacles)):
-        for i in range(len(horizontal_m)):
-            offsets = horizontal_m[i] - obstacles.centres_m[o, :2]
-            d = _segment_minimum(offsets[:-1], offsets[1:])
-            short = np.flatnonzero(d < required_m[o])
-            if len(short):
-                k = int(short[0])
-                raise LayerCertificateError(
-                    f"the layers cannot keep {ids[i]} clear of obstacle {o + 1}: its reference comes {d[k]:.2f} m from the "
-                    f"obstacle's axis at t = {k * step_s:.2f} s (required {required_m[o]:.2f} m); a gate narrower than two cones, "
-                    f"or two obstacles at once")
 
 
 @dataclass

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from collision_avoidance.layer_certificate import segment_minimum as closest_on_segments  # min over s ∈ [0, 1] of ‖start + s (end − start)‖
+
 
 @dataclass(frozen=True)
 class SwapCase:
@@ -69,14 +71,6 @@ class SwapCase:
         communication["graph"] = {"type": "complete", "pinned": {a: 1.0 for a in self.ids}}
         raw["communication"] = communication
         return raw
-
-
-def closest_on_segments(start_m: np.ndarray, end_m: np.ndarray) -> np.ndarray:
-    """min over s ∈ [0, 1] of ‖start + s (end − start)‖, row by row (m)."""
-    step = end_m - start_m
-    squared = np.einsum("ij,ij->i", step, step)
-    s = np.clip(-np.einsum("ij,ij->i", start_m, step) / np.where(squared > 0.0, squared, 1.0), 0.0, 1.0)
-    return np.linalg.norm(start_m + s[:, None] * step, axis=1)
 
 
 class Approaches:
